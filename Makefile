@@ -1,0 +1,38 @@
+# sb3-rap: `make demo` trains RAPSAC on a distracted DMC task, `make test` runs the tests.
+# Both depend on an idempotent `make install` into .venv (CPU torch first, then the pinned rest).
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.install-stamp
+export MUJOCO_GL ?= egl
+PYTEST_ARGS ?= -m "slow or not slow"
+
+.PHONY: install demo test test-fast bench clean
+
+install: $(STAMP)
+
+$(STAMP): setup.cfg pyproject.toml
+	@command -v ldconfig >/dev/null && ldconfig -p | grep -q 'libEGL.so.1' || \
+	  (echo "installing the system EGL/Mesa libraries for headless MuJoCo"; \
+	   apt-get update -qq && apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 >/dev/null)
+	test -d $(VENV) || $(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q torch==2.13.0
+	$(BIN)/pip install -q torch==2.13.0 -e ".[all,dev]"
+	$(BIN)/python -c "import torch, sys; v = torch.__version__; print('torch', v); sys.exit(0 if v.startswith('2.13.0') and not torch.version.cuda else 'torch was replaced: ' + v)"
+	touch $(STAMP)
+
+demo: install
+	$(BIN)/python -m sb3_rap.cli demo
+
+test: install
+	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+test-fast: install
+	$(BIN)/python -m pytest -m "not slow"
+
+bench: install
+	$(BIN)/python benchmarks/bench_update.py
+
+clean:
+	rm -rf $(VENV) *.egg-info

@@ -1,0 +1,5 @@
+"""sb3-rap: robust behavioural-metric representation learning (RAP) for Stable-Baselines3."""
+from sb3_rap.algos import MetricSAC, RAPSAC
+
+__version__ = "0.1.0"
+__all__ = ["MetricSAC", "RAPSAC", "__version__"]

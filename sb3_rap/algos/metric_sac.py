@@ -1,0 +1,334 @@
+"""MetricSAC: pixel SAC whose one encoder is trained by the critic loss plus an auxiliary objective.
+
+RAPSAC, MICoSAC, DBCSAC, DrQSAC and PixelSAC are this class with a different ``_make_objective``
+(or augmentation); the update lives here only.
+"""
+from __future__ import annotations
+
+import contextlib
+from collections import defaultdict
+from typing import Any, ClassVar, Optional, TypeVar
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from gymnasium import spaces
+from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import maybe_make_env
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.utils import polyak_update
+
+from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
+from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
+
+SelfMetricSAC = TypeVar("SelfMetricSAC", bound="MetricSAC")
+
+
+class MetricSAC(SAC):
+    """Soft Actor-Critic from pixels with a shared encoder (paper App. B) and an optional
+    auxiliary representation objective. Defaults are the DMC column of Table 2.
+
+    One gradient step (Algorithm 1, with the joint optimisation of Sec. 5.4):
+
+    1. encode the batch once: ``z = phi(s)`` with gradient, ``z' = phi_bar(s')`` without;
+    2. critic: clipped double-Q TD loss on ``z``; the auxiliary loss on the same ``z`` is added,
+       and one backward pass trains Q-heads, encoder and auxiliary heads together;
+    3. every ``actor_update_interval`` steps: actor on the detached ``z`` against the updated
+       Q-heads, then the entropy coefficient alpha;
+    4. every ``target_update_interval`` steps: Q-heads soft update with ``tau`` (tau_Q) and the
+       target encoder with ``encoder_tau`` (tau_phi).
+
+    :param policy: "CnnPolicy" (the paper's conv encoder), "MlpPolicy" (vector observations) or a class
+    :param env: environment or its id; needs a continuous (Box) action space
+    :param learning_rate: Adam learning rate of Q-heads, encoder, actor and auxiliary heads
+    :param buffer_size: replay capacity
+    :param learning_starts: environment steps collected before the first update
+    :param batch_size: minibatch size
+    :param tau: soft-update rate of the target Q-heads (tau_Q)
+    :param encoder_tau: soft-update rate of the target encoder (tau_phi)
+    :param gamma: discount factor
+    :param train_freq: update the model every ``train_freq`` steps (or ``(n, "episode")``)
+    :param gradient_steps: gradient steps per update (-1: as many as environment steps)
+    :param action_noise: extra exploration noise (SB3)
+    :param replay_buffer_class: replay buffer class (SB3 ``ReplayBuffer`` by default)
+    :param replay_buffer_kwargs: its keyword arguments
+    :param optimize_memory_usage: SB3's memory-saving buffer variant
+    :param n_steps: n-step returns (SB3)
+    :param ent_coef: entropy coefficient alpha; "auto" or "auto_<init>" learns it
+    :param ent_coef_learning_rate: Adam learning rate of log alpha (Table 2: 1e-4)
+    :param target_update_interval: gradient steps between target updates (Table 2: 2 for DMC)
+    :param actor_update_interval: gradient steps between actor and alpha updates (Table 2: 2 for DMC)
+    :param target_entropy: target entropy of the alpha loss; "auto" is -|A|
+    :param critic_loss: "mse" (paper) or "huber" (the released code)
+    :param max_grad_norm: clip the critic/encoder gradient norm (None: no clipping)
+    :param mixed_precision: run the forward passes under bf16 autocast (fp32 is the reference)
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard log folder
+    :param policy_kwargs: policy keyword arguments
+    :param verbose: 0, 1 or 2
+    :param seed: random seed
+    :param device: "cpu", "cuda" or "auto"
+    :param _init_setup_model: build the networks at construction
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "CnnPolicy": MetricCnnPolicy,
+        "MlpPolicy": MetricMlpPolicy,
+    }
+    policy: MetricSACPolicy
+    objective: Optional[AuxiliaryObjective]
+    objective_optimizer: Optional[th.optim.Optimizer]
+
+    # Augmentation hook (DrQ): obs copies for the Q loss (M) and next-obs copies for the target (K).
+    n_augmentations: int = 1
+
+    def __init__(
+        self,
+        policy: str | type[MetricSACPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 5e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 1000,
+        batch_size: int = 128,
+        tau: float = 0.01,
+        encoder_tau: float = 0.05,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: Optional[ActionNoise] = None,
+        replay_buffer_class: Optional[type[ReplayBuffer]] = None,
+        replay_buffer_kwargs: Optional[dict[str, Any]] = None,
+        optimize_memory_usage: bool = False,
+        n_steps: int = 1,
+        ent_coef: str | float = "auto_0.1",
+        ent_coef_learning_rate: float = 1e-4,
+        target_update_interval: int = 2,
+        actor_update_interval: int = 2,
+        target_entropy: str | float = "auto",
+        critic_loss: str = "mse",
+        max_grad_norm: Optional[float] = None,
+        mixed_precision: bool = False,
+        stats_window_size: int = 100,
+        tensorboard_log: Optional[str] = None,
+        policy_kwargs: Optional[dict[str, Any]] = None,
+        verbose: int = 0,
+        seed: Optional[int] = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if env is not None:
+            env = maybe_make_env(env, verbose)
+            _check_action_space(type(self).__name__, env.action_space)
+        if critic_loss not in ("mse", "huber"):
+            raise ValueError(f"critic_loss must be 'mse' or 'huber', got {critic_loss!r}")
+        for name, value in (("target_update_interval", target_update_interval), ("actor_update_interval", actor_update_interval)):
+            if int(value) < 1:
+                raise ValueError(f"{name} must be >= 1, got {value}")
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=n_steps,
+            ent_coef=ent_coef,
+            target_update_interval=target_update_interval,
+            target_entropy=target_entropy,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+        )
+        self.encoder_tau = encoder_tau
+        self.ent_coef_learning_rate = ent_coef_learning_rate
+        self.actor_update_interval = actor_update_interval
+        self.critic_loss = critic_loss
+        self.max_grad_norm = max_grad_norm
+        self.mixed_precision = mixed_precision
+        self.objective = None
+        self.objective_optimizer = None
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ set-up
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        if self.ent_coef_optimizer is not None:
+            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.ent_coef_learning_rate)
+        objective = self._make_objective()
+        self.objective = None if objective is None else objective.to(self.device)
+        self.objective_optimizer = None
+        if self.objective is not None and len(list(self.objective.parameters())) > 0:
+            self.objective_optimizer = self.policy.optimizer_class(
+                self.objective.parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
+            )
+
+    def _make_objective(self) -> Optional[AuxiliaryObjective]:
+        """The auxiliary objective on the shared encoder; None for plain pixel SAC."""
+        return None
+
+    @property
+    def features_dim(self) -> int:
+        return self.policy.encoder.features_dim
+
+    @property
+    def action_dim(self) -> int:
+        return int(np.prod(self.action_space.shape))
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, variables = super()._get_torch_save_params()
+        if self.objective is not None:
+            state_dicts.append("objective")
+        if self.objective_optimizer is not None:
+            state_dicts.append("objective_optimizer")
+        return state_dicts, variables
+
+    # ------------------------------------------------------------------ update
+    def _autocast(self) -> contextlib.AbstractContextManager:
+        if not self.mixed_precision:
+            return contextlib.nullcontext()
+        return th.autocast(device_type=self.device.type, dtype=th.bfloat16)
+
+    def _augment(self, observations: th.Tensor) -> th.Tensor:
+        """Image augmentation of a batch (identity here; DrQ overrides)."""
+        return observations
+
+    def _encode(self, observations: th.Tensor, target: bool = False) -> th.Tensor:
+        encoder = self.policy.encoder_target if target else self.policy.encoder
+        return self.policy.extract_features(observations, encoder)
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.objective_optimizer is not None:
+            optimizers.append(self.objective_optimizer)
+        self._update_learning_rate(optimizers)
+
+        logs: dict[str, list[th.Tensor]] = defaultdict(list)
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            _check_finite_rewards(data.rewards)
+            self._gradient_step(data, logs)
+            self._n_updates += 1
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            self.logger.record(f"train/{key}", th.stack(values).mean().item())
+
+    def _gradient_step(self, data: Any, logs: dict[str, list[th.Tensor]]) -> None:
+        step = self._n_updates
+        discounts = data.discounts if getattr(data, "discounts", None) is not None else self.gamma
+        m = self.n_augmentations
+        ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+        needs_z_target = self.objective is not None and self.objective.needs_target_embedding
+
+        with self._autocast():
+            obs = th.cat([self._augment(data.observations) for _ in range(m)]) if m > 1 else self._augment(data.observations)
+            next_obs = data.next_observations
+            next_obs = th.cat([self._augment(next_obs) for _ in range(m)]) if m > 1 else self._augment(next_obs)
+            z_all = self._encode(obs)
+            with th.no_grad():
+                target_in = th.cat([next_obs, data.observations]) if needs_z_target else next_obs
+                z_target_all = self._encode(target_in, target=True)
+                z_next_all = z_target_all[: next_obs.shape[0]]
+                # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
+                next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)
+                next_q = th.min(th.cat(self.policy.q_values(self.critic_target, z_next_all, next_actions), 1), 1, keepdim=True)[0]
+                next_q = (next_q - ent_coef * next_log_prob).view(m, -1, 1).mean(0)
+                target_q = data.rewards + (1 - data.dones) * discounts * next_q
+
+            current_q = self.policy.q_values(self.critic, z_all, data.actions.repeat(m, 1))
+            target_rep = target_q.repeat(m, 1)
+            loss_fn = F.smooth_l1_loss if self.critic_loss == "huber" else F.mse_loss
+            critic_loss = sum(loss_fn(q, target_rep) for q in current_q)
+            loss = critic_loss
+            batch_size = data.rewards.shape[0]
+            z = z_all[:batch_size]
+            if self.objective is not None:
+                batch = MetricBatch(
+                    z=z,
+                    z_next=z_next_all[:batch_size],
+                    z_target=z_target_all[next_obs.shape[0] :] if needs_z_target else None,
+                    actions=data.actions,
+                    rewards=data.rewards,
+                    dones=data.dones,
+                    gamma=self.gamma,
+                )
+                aux_loss, aux_logs = self.objective(batch)
+                loss = loss + aux_loss
+                for key, value in aux_logs.items():
+                    logs[key].append(value)
+        logs["critic_loss"].append(critic_loss.detach())
+
+        self.critic.optimizer.zero_grad(set_to_none=True)
+        if self.objective_optimizer is not None:
+            self.objective_optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.max_grad_norm is not None:
+            th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.critic.optimizer.step()
+        if self.objective_optimizer is not None:
+            self.objective_optimizer.step()
+
+        if step % self.actor_update_interval == 0:
+            self._actor_and_alpha_step(z.detach(), ent_coef, logs)
+        logs["ent_coef"].append(ent_coef.detach().reshape(()))
+
+        if step % self.target_update_interval == 0:
+            polyak_update(self._q_head_parameters(self.critic), self._q_head_parameters(self.critic_target), self.tau)
+            polyak_update(self.policy.encoder.parameters(), self.policy.encoder_target.parameters(), self.encoder_tau)
+
+    def _actor_and_alpha_step(self, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
+        with self._autocast():
+            actions_pi, log_prob = self.actor.action_log_prob_from_features(z)
+            q_pi = th.min(th.cat(self.policy.q_values(self.critic, z, actions_pi), 1), 1, keepdim=True)[0]
+            actor_loss = (ent_coef * log_prob - q_pi).mean()
+        self.actor.optimizer.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor.optimizer.step()
+        logs["actor_loss"].append(actor_loss.detach())
+
+        if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+            ent_coef_loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
+            self.ent_coef_optimizer.zero_grad(set_to_none=True)
+            ent_coef_loss.backward()
+            self.ent_coef_optimizer.step()
+            logs["ent_coef_loss"].append(ent_coef_loss.detach())
+
+    @staticmethod
+    def _q_head_parameters(critic: th.nn.Module) -> list[th.nn.Parameter]:
+        return [p for name, p in critic.named_parameters() if not name.startswith("features_extractor.")]
+
+
+def _check_action_space(algo: str, action_space: spaces.Space) -> None:
+    if not isinstance(action_space, spaces.Box):
+        raise ValueError(
+            f"{algo} needs a continuous action space (gymnasium.spaces.Box), got {action_space}. "
+            f"SAC-family algorithms cannot act in discrete spaces: use a continuous-action version of the "
+            f"environment, or a discrete-action algorithm such as DQN or PPO."
+        )
+
+
+def _check_finite_rewards(rewards: th.Tensor) -> None:
+    if not bool(th.isfinite(rewards).all()):
+        bad = (~th.isfinite(rewards)).sum().item()
+        raise ValueError(
+            f"{bad} non-finite reward(s) (NaN or inf) in the sampled replay batch: the environment returned "
+            f"them. Fix the environment's reward, or clip/replace it in a wrapper "
+            f"(e.g. gymnasium.wrappers.TransformReward) before training."
+        )

@@ -1,0 +1,158 @@
+"""Policies for pixel SAC with one encoder trained by the critic (and an auxiliary loss).
+
+The SAC-AE / DBC / DrQ / RAP convention: a single encoder phi is shared by actor and critic;
+the critic loss and the auxiliary loss train it, the actor sees detached features. The target
+critic has its own target encoder phi_bar, soft-updated with its own rate (tau_phi).
+SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
+extractor), so the wiring is owned here.
+"""
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.sac.policies import Actor, SACPolicy
+from torch import nn
+
+from sb3_rap.nn.encoders import PixelEncoder, VectorEncoder
+
+# Table 2: actor log-std bounds.
+LOG_STD_BOUNDS = (-10.0, 2.0)
+
+
+class BoundedActor(Actor):
+    """SAC actor whose log-std is squashed into ``log_std_bounds`` by a tanh (SAC-AE convention),
+    and that can act from precomputed features (``*_from_features``) so training reuses one
+    encoder pass."""
+
+    def __init__(self, *args: Any, log_std_bounds: tuple[float, float] = LOG_STD_BOUNDS, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if kwargs.get("use_sde", False):
+            raise ValueError("gSDE (use_sde=True) is not supported by the metric SAC policies")
+        self.log_std_bounds = tuple(log_std_bounds)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "log_std_bounds": self.log_std_bounds}
+
+    def dist_params_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        latent_pi = self.latent_pi(features)
+        low, high = self.log_std_bounds
+        log_std = low + 0.5 * (high - low) * (th.tanh(self.log_std(latent_pi)) + 1.0)
+        return self.mu(latent_pi), log_std
+
+    def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
+        mean, log_std = self.dist_params_from_features(self.extract_features(obs, self.features_extractor))
+        return mean, log_std, {}
+
+    def action_log_prob_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Reparameterised action and its log-probability, shape (B, |A|) and (B, 1), in float32."""
+        mean, log_std = self.dist_params_from_features(features)
+        actions, log_prob = self.action_dist.log_prob_from_params(mean.float(), log_std.float())
+        return actions, log_prob.reshape(-1, 1)
+
+
+class MetricSACPolicy(SACPolicy):
+    """SAC policy with one encoder shared by actor and critic (see module docstring).
+
+    :param observation_space: observation space
+    :param action_space: continuous action space
+    :param lr_schedule: learning-rate schedule (critic, encoder and actor)
+    :param net_arch: hidden layers of actor and Q-networks; ``[1024, 1024]`` gives App. B.3's
+        3 fully connected layers of width 1024
+    :param activation_fn: activation of the MLPs
+    :param log_std_bounds: actor log-std range (Table 2: [-10, 2])
+    :param features_extractor_class: the encoder class
+    :param features_extractor_kwargs: its keyword arguments
+    :param normalize_images: divide images by 255
+    :param optimizer_class: optimiser of actor and critic
+    :param optimizer_kwargs: its keyword arguments (no learning rate)
+    :param n_critics: number of Q-networks (clipped double Q: 2)
+    """
+
+    actor: BoundedActor
+    encoder: BaseFeaturesExtractor
+    encoder_target: BaseFeaturesExtractor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: Optional[list[int] | dict[str, list[int]]] = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        log_std_bounds: tuple[float, float] = LOG_STD_BOUNDS,
+        features_extractor_class: type[BaseFeaturesExtractor] = PixelEncoder,
+        features_extractor_kwargs: Optional[dict[str, Any]] = None,
+        normalize_images: bool = True,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: Optional[dict[str, Any]] = None,
+        n_critics: int = 2,
+        **sac_kwargs: Any,
+    ) -> None:
+        self.log_std_bounds = tuple(log_std_bounds)
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=[1024, 1024] if net_arch is None else net_arch,
+            activation_fn=activation_fn,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            n_critics=n_critics,
+            share_features_extractor=True,
+            **sac_kwargs,
+        )
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        # The critic computes its features with gradient: it trains the encoder.
+        self.critic_kwargs["share_features_extractor"] = False
+        self.encoder = self.make_features_extractor()
+        self.encoder_target = self.make_features_extractor()
+        self.encoder_target.load_state_dict(self.encoder.state_dict())
+        self.encoder_target.requires_grad_(False)
+
+        self.actor = self.make_actor(features_extractor=self.encoder)
+        actor_heads = [p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")]
+        self.actor.optimizer = self.optimizer_class(actor_heads, lr=lr_schedule(1), **self.optimizer_kwargs)
+
+        self.critic = self.make_critic(features_extractor=self.encoder)
+        # Q-heads and the encoder: the critic loss (and the auxiliary loss) train both
+        self.critic.optimizer = self.optimizer_class(self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+
+        self.critic_target = self.make_critic(features_extractor=self.encoder_target)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.set_training_mode(False)
+
+    def make_actor(self, features_extractor: Optional[BaseFeaturesExtractor] = None) -> BoundedActor:
+        kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return BoundedActor(**kwargs, log_std_bounds=self.log_std_bounds).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "log_std_bounds": self.log_std_bounds}
+
+    @staticmethod
+    def q_values(critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
+        """Q-values of each Q-network from precomputed features (no encoder pass)."""
+        q_input = th.cat([features, actions.to(features.dtype)], dim=1)
+        return [q_net(q_input).float() for q_net in critic.q_networks]
+
+    def set_training_mode(self, mode: bool) -> None:
+        super().set_training_mode(mode)
+        self.encoder_target.train(False)
+
+
+class MetricCnnPolicy(MetricSACPolicy):
+    """Metric SAC policy for images: the paper's conv encoder (``PixelEncoder``)."""
+
+
+class MetricMlpPolicy(MetricSACPolicy):
+    """Metric SAC policy for vector observations: an MLP encoder with the same embedding head."""
+
+    def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = VectorEncoder, **kwargs: Any):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)

@@ -1,0 +1,116 @@
+"""RAPSAC: SAC with the RAP behavioural-metric loss (Chen & Pan, NeurIPS 2022)."""
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.objectives.rap import RAPObjective
+
+# What the two presets change (RAP_SPEC.md sections 1 and 3); everything else is Table 2.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": dict(
+        angle_weight=1e-5, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
+        reward_sigma_bounds=(1e-4, 10.0), critic_loss="mse", max_grad_norm=None,
+    ),
+    "official": dict(
+        angle_weight=1e-6, next_state_distance="w2", rap_huber=True, reward_coef=0.5,
+        reward_sigma_bounds=(1e-4, 1.0), critic_loss="huber", max_grad_norm=40.0,
+    ),
+}
+
+
+class RAPSAC(MetricSAC):
+    """SAC from pixels whose encoder is trained by the critic and the RAP loss (Eq. 15 / 23),
+    with learned Gaussian reward and dynamics heads. See :class:`MetricSAC` for the SAC part
+    and the update order.
+
+    ``preset="paper"`` (default) follows the paper; ``preset="official"`` follows the authors'
+    released code: angle weight 1e-6, per-dimension W2 next-state term, Huber RAP and critic
+    losses, reward std capped at 1, reward NLL weight 0.5, critic gradient clipping at 40.
+    An argument left at None takes its preset value; an explicit one overrides it.
+
+    :param policy: "CnnPolicy", "MlpPolicy" or a policy class
+    :param env: environment or its id
+    :param preset: "paper" or "official"
+    :param rap_coef: alpha_RAP, weight of the RAP loss (Table 2: 0.5)
+    :param dynamics_coef: alpha_P, weight of the dynamics-head NLL (Table 2: 1e-4)
+    :param reward_coef: weight of the reward-head NLL (preset)
+    :param angle_weight: k of the embedding distance, Def. 5.4 (preset)
+    :param reward_correction: subtract the reward variances of Eq. 11; False is the App. D.1 ablation
+        "RAP w/o reward correction"
+    :param learned_dynamics: next states from the dynamics head's means; False is the App. D.1 ablation
+        "RAP w/o learned dynamics" (target encoder on the sampled next observation)
+    :param next_state_distance: "rap" (RAP distance of predicted means) or "w2" (preset)
+    :param rap_huber: smooth-L1 RAP loss instead of squared (preset)
+    :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
+    :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
+    :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
+    :param critic_loss: "mse" or "huber" (preset)
+    :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
+    :param kwargs: everything :class:`MetricSAC` takes
+    """
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        preset: str = "paper",
+        rap_coef: float = 0.5,
+        dynamics_coef: float = 1e-4,
+        reward_coef: Optional[float] = None,
+        angle_weight: Optional[float] = None,
+        reward_correction: bool = True,
+        learned_dynamics: bool = True,
+        next_state_distance: Optional[str] = None,
+        rap_huber: Optional[bool] = None,
+        reward_sigma_bounds: Optional[tuple[float, float]] = None,
+        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        head_hidden: int = 512,
+        critic_loss: Optional[str] = None,
+        max_grad_norm: Optional[float] = None,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        if preset not in PRESETS:
+            raise ValueError(f"unknown preset {preset!r}; choose one of {sorted(PRESETS)}")
+        given = dict(
+            angle_weight=angle_weight, next_state_distance=next_state_distance, rap_huber=rap_huber,
+            reward_coef=reward_coef, reward_sigma_bounds=reward_sigma_bounds,
+            critic_loss=critic_loss, max_grad_norm=max_grad_norm,
+        )
+        resolved = {k: PRESETS[preset][k] if v is None else v for k, v in given.items()}
+        super().__init__(
+            policy, env, critic_loss=resolved.pop("critic_loss"), max_grad_norm=resolved.pop("max_grad_norm"),
+            _init_setup_model=False, **kwargs,
+        )
+        self.preset = preset
+        self.rap_coef = rap_coef
+        self.dynamics_coef = dynamics_coef
+        self.reward_correction = reward_correction
+        self.learned_dynamics = learned_dynamics
+        self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
+        self.head_hidden = head_hidden
+        self.angle_weight = resolved["angle_weight"]
+        self.next_state_distance = resolved["next_state_distance"]
+        self.rap_huber = resolved["rap_huber"]
+        self.reward_coef = resolved["reward_coef"]
+        self.reward_sigma_bounds = tuple(resolved["reward_sigma_bounds"])
+        if _init_setup_model:
+            self._setup_model()
+
+    def _make_objective(self) -> RAPObjective:
+        return RAPObjective(
+            self.features_dim,
+            self.action_dim,
+            rap_coef=self.rap_coef,
+            dynamics_coef=self.dynamics_coef,
+            reward_coef=self.reward_coef,
+            angle_weight=self.angle_weight,
+            reward_correction=self.reward_correction,
+            learned_dynamics=self.learned_dynamics,
+            next_state_distance=self.next_state_distance,
+            huber=self.rap_huber,
+            hidden=self.head_hidden,
+            reward_sigma_bounds=self.reward_sigma_bounds,
+            dynamics_sigma_bounds=self.dynamics_sigma_bounds,
+        )

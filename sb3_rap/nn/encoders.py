@@ -1,0 +1,89 @@
+"""State encoders phi: observation -> R^n (paper App. B.3, Table 2)."""
+from __future__ import annotations
+
+from typing import Sequence
+
+import gymnasium as gym
+import torch
+from stable_baselines3.common.preprocessing import get_flattened_obs_dim, is_image_space
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+# Table 2 columns: DMC / Robosuite use the first, the 420x84 driving view the second.
+PAPER_CONV = dict(kernels=(3, 3, 3, 3), channels=32, strides=(2, 1, 1, 1))
+DRIVING_CONV = dict(kernels=(5, 3, 3, 3), channels=64, strides=(2, 2, 2, 2))
+
+
+class PixelEncoder(BaseFeaturesExtractor):
+    """The paper's conv stack: conv layers with ReLU, then Linear -> ``features_dim`` -> LayerNorm.
+
+    Input is a channel-first uint8 image (stacked frames, e.g. 9x84x84), scaled to [0, 1] by the
+    policy (SB3's ``normalize_images``).
+
+    :param observation_space: channel-first image space
+    :param features_dim: size n of the embedding (100 in the paper)
+    :param kernels: kernel size of each conv layer
+    :param channels: output channels of every conv layer
+    :param strides: stride of each conv layer
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.spaces.Box,
+        features_dim: int = 100,
+        kernels: Sequence[int] = PAPER_CONV["kernels"],
+        channels: int = PAPER_CONV["channels"],
+        strides: Sequence[int] = PAPER_CONV["strides"],
+    ) -> None:
+        if not is_image_space(observation_space, check_channels=False, normalized_image=False):
+            raise ValueError(
+                f"PixelEncoder (CnnPolicy) needs an image observation space (uint8 Box of shape (C, H, W)), "
+                f"got {observation_space}. Use 'MlpPolicy' for vector observations."
+            )
+        if len(kernels) != len(strides):
+            raise ValueError(f"kernels {tuple(kernels)} and strides {tuple(strides)} must have the same length")
+        super().__init__(observation_space, features_dim)
+        in_channels, height, width = observation_space.shape
+        out_h, out_w = height, width
+        for k, s in zip(kernels, strides):
+            out_h, out_w = (out_h - k) // s + 1, (out_w - k) // s + 1
+        if out_h < 1 or out_w < 1:
+            raise ValueError(
+                f"image {height}x{width} is too small for the encoder (kernels {tuple(kernels)}, strides "
+                f"{tuple(strides)}): the conv output would be {out_h}x{out_w}. Render larger images or "
+                f"pass smaller kernels/strides in policy_kwargs['features_extractor_kwargs']."
+            )
+        layers: list[nn.Module] = []
+        for i, (k, s) in enumerate(zip(kernels, strides)):
+            layers += [nn.Conv2d(in_channels if i == 0 else channels, channels, k, stride=s), nn.ReLU()]
+        self.convs = nn.Sequential(*layers, nn.Flatten())
+        self.head = nn.Sequential(nn.Linear(channels * out_h * out_w, features_dim), nn.LayerNorm(features_dim))
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        return self.head(self.convs(observations))
+
+
+class VectorEncoder(BaseFeaturesExtractor):
+    """Encoder for vector observations (``MlpPolicy``): MLP with ReLU, then Linear -> n -> LayerNorm,
+    so state-based tasks get the same embedding space and losses as pixel ones.
+
+    :param observation_space: a Box of vectors
+    :param features_dim: size n of the embedding
+    :param hidden: sizes of the hidden layers before the output Linear
+    """
+
+    def __init__(self, observation_space: gym.Space, features_dim: int = 100, hidden: Sequence[int] = (256,)) -> None:
+        if not isinstance(observation_space, gym.spaces.Box) or is_image_space(observation_space, check_channels=False):
+            raise ValueError(
+                f"MlpPolicy's VectorEncoder needs a Box of vectors, got {observation_space}. "
+                f"Use 'CnnPolicy' for images (or flatten Dict spaces with gymnasium.wrappers.FlattenObservation)."
+            )
+        super().__init__(observation_space, features_dim)
+        sizes = [get_flattened_obs_dim(observation_space), *hidden]
+        layers: list[nn.Module] = [nn.Flatten()]
+        for a, b in zip(sizes[:-1], sizes[1:]):
+            layers += [nn.Linear(a, b), nn.ReLU()]
+        self.net = nn.Sequential(*layers, nn.Linear(sizes[-1], features_dim), nn.LayerNorm(features_dim))
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        return self.net(observations.float())

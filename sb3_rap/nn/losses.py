@@ -1,0 +1,56 @@
+"""Loss functions on tensors (pure: no networks, no state)."""
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+
+def gaussian_nll(target: Tensor, mu: Tensor, sigma: Tensor) -> Tensor:
+    """Gaussian negative log-likelihood (App. B.1.2), averaged over all elements:
+    ``mean(0.5 * ((x - mu) / sigma)^2 + log sigma)``.
+
+    App. B.1.2 prints only the squared term ``((x - mu) / (2 sigma))^2``; alone it is minimised by
+    sigma -> infinity, so the log-normaliser of the NLL that sigma is meant to estimate is kept.
+    """
+    target, mu, sigma = target.float(), mu.float(), sigma.float()
+    return (0.5 * ((target - mu) / sigma).pow(2) + sigma.log()).mean()
+
+
+def rap_loss(
+    d: Tensor,
+    d_next: Tensor,
+    r_i: Tensor,
+    r_j: Tensor,
+    sigma_i: Tensor,
+    sigma_j: Tensor,
+    gamma: float,
+    reward_correction: bool = True,
+    huber: bool = False,
+) -> Tensor:
+    """RAP loss, Eq. 15 (policy-dependent form Eq. 23):
+
+    ``mean[ ((d - gamma * d_next)^2 - (|r_i - r_j|^2 - sigma_i^2 - sigma_j^2))^2 ]``
+
+    :param d: embedding distance d(phi(s_i), phi(s_j)) (carries the encoder gradient)
+    :param d_next: distance of the expected next states; a target, detached here
+    :param r_i: rewards of the first pair members
+    :param r_j: rewards of the second pair members
+    :param sigma_i: reward-head std at s_i; Var[r_s] estimate of Eq. 11-13, detached here
+    :param sigma_j: reward-head std at s_j
+    :param gamma: discount
+    :param reward_correction: subtract the variances (Eq. 11); False is App. D.1's ablation
+    :param huber: smooth-L1 instead of the square (the released code's choice)
+    """
+    lhs = (d.float() - gamma * d_next.detach().float()).pow(2)
+    target = (r_i.float() - r_j.float()).pow(2)
+    if reward_correction:
+        target = target - sigma_i.detach().float().pow(2) - sigma_j.detach().float().pow(2)
+    if huber:
+        return F.smooth_l1_loss(lhs, target)
+    return (lhs - target).pow(2).mean()
+
+
+def squared_or_huber(pred: Tensor, target: Tensor, huber: bool) -> Tensor:
+    """Mean squared error, or smooth-L1 (Huber with delta 1) when ``huber``."""
+    return F.smooth_l1_loss(pred, target) if huber else F.mse_loss(pred, target)

@@ -1,0 +1,47 @@
+"""What every auxiliary representation objective receives and returns."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import torch
+from torch import Tensor, nn
+
+
+@dataclass
+class MetricBatch:
+    """One replay batch after the single encoder pass of ``MetricSAC.train``.
+
+    :param z: online embeddings phi(s), with gradient into the encoder, (B, n)
+    :param z_next: target-encoder embeddings phi_bar(s') without gradient, (B, n)
+    :param z_target: target-encoder embeddings phi_bar(s) without gradient, only when the
+        objective sets ``needs_target_embedding`` (else None)
+    :param actions: (B, |A|), rewards and dones: (B, 1)
+    :param gamma: discount of the metric's recursion
+    """
+
+    z: Tensor
+    z_next: Tensor
+    z_target: Optional[Tensor]
+    actions: Tensor
+    rewards: Tensor
+    dones: Tensor
+    gamma: float
+
+
+class AuxiliaryObjective(nn.Module):
+    """An auxiliary loss on the shared encoder, with the heads it learns.
+
+    ``forward(batch)`` returns the weighted total loss (its gradient reaches the encoder through
+    ``batch.z``) and a dict of detached scalars logged as ``train/<key>``.
+    """
+
+    needs_target_embedding: bool = False
+
+    def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+def random_pairs(batch_size: int, device: torch.device) -> Tensor:
+    """Pair partner index j = perm(i) of a random permutation of the batch (paper Sec. 5.2)."""
+    return torch.randperm(batch_size, device=device)

@@ -1,0 +1,92 @@
+"""The RAP objective (paper Sec. 5.2, Eq. 15 / 23) with its Gaussian reward and dynamics heads."""
+from __future__ import annotations
+
+from torch import Tensor
+
+from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
+from sb3_rap.nn.heads import DynamicsHead, RewardHead
+from sb3_rap.nn.losses import gaussian_nll, rap_loss
+from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch, random_pairs
+
+NEXT_STATE_DISTANCES = ("rap", "w2")
+
+
+class RAPObjective(AuxiliaryObjective):
+    """``rap_coef * L_RAP + dynamics_coef * L_P + reward_coef * L_r`` on one batch.
+
+    - L_r: Gaussian NLL of the buffer reward under r_psi(phi(s)) (App. B.1.2).
+    - L_P: Gaussian NLL of the stop-gradient next embedding phi_bar(s') under P_eta(phi(s), a).
+    - L_RAP: Eq. 15 over pairs (i, perm(i)). Next states are the dynamics head's predicted means
+      (``next_state_distance="rap"``: the RAP distance of the means, as the paper;
+      ``"w2"``: the released code's per-dimension W2 of the predicted Gaussians), or, with
+      ``learned_dynamics=False`` (App. D.1 ablation), the target embeddings of the sampled next
+      observations.
+
+    :param features_dim: embedding size n
+    :param action_dim: action size |A|
+    :param rap_coef: alpha_RAP
+    :param dynamics_coef: alpha_P
+    :param reward_coef: weight of the reward-head NLL
+    :param angle_weight: k of Def. 5.4
+    :param reward_correction: subtract the reward variances (Eq. 11); False is the ablation
+    :param learned_dynamics: next states from the dynamics head; False is the ablation
+    :param next_state_distance: "rap" or "w2", see above
+    :param huber: smooth-L1 instead of the squared RAP loss
+    :param hidden: width of the heads
+    :param reward_sigma_bounds: (min, max) of the reward std
+    :param dynamics_sigma_bounds: (min, max) of the dynamics std
+    """
+
+    def __init__(
+        self,
+        features_dim: int,
+        action_dim: int,
+        rap_coef: float = 0.5,
+        dynamics_coef: float = 1e-4,
+        reward_coef: float = 1.0,
+        angle_weight: float = 1e-5,
+        reward_correction: bool = True,
+        learned_dynamics: bool = True,
+        next_state_distance: str = "rap",
+        huber: bool = False,
+        hidden: int = 512,
+        reward_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+    ) -> None:
+        super().__init__()
+        if next_state_distance not in NEXT_STATE_DISTANCES:
+            raise ValueError(f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}")
+        self.rap_coef, self.dynamics_coef, self.reward_coef = rap_coef, dynamics_coef, reward_coef
+        self.angle_weight = angle_weight
+        self.reward_correction, self.learned_dynamics = reward_correction, learned_dynamics
+        self.next_state_distance, self.huber = next_state_distance, huber
+        self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
+        self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds)
+
+    def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
+        z = batch.z
+        mu_r, sigma_r = self.reward_head(z)
+        mu_p, sigma_p = self.dynamics_head(z, batch.actions)
+        reward_loss = gaussian_nll(batch.rewards, mu_r, sigma_r)
+        dynamics_loss = gaussian_nll(batch.z_next, mu_p, sigma_p)
+
+        j = random_pairs(z.shape[0], z.device)
+        d = rap_distance(z, z[j], self.angle_weight)
+        if not self.learned_dynamics:
+            d_next = rap_distance(batch.z_next, batch.z_next[j], self.angle_weight)
+        elif self.next_state_distance == "w2":
+            d_next = per_dim_gaussian_w2(mu_p, sigma_p, mu_p[j], sigma_p[j])
+        else:
+            d_next = rap_distance(mu_p, mu_p[j], self.angle_weight)
+        r, s = batch.rewards.squeeze(-1), sigma_r.squeeze(-1)
+        loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
+
+        total = self.rap_coef * loss_rap + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
+        logs = {
+            "rap_loss": loss_rap.detach(),
+            "reward_loss": reward_loss.detach(),
+            "dynamics_loss": dynamics_loss.detach(),
+            "reward_sigma": sigma_r.detach().mean(),
+            "embedding_distance": d.detach().mean(),
+        }
+        return total, logs
