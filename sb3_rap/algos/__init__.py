@@ -1,5 +1,12 @@
+from sb3_rap.algos.dbcsac import DBCSAC
+from sb3_rap.algos.drqsac import DrQSAC
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.algos.micosac import MICoSAC
+from sb3_rap.algos.pixelsac import PixelSAC
 from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.algos.rapsac import RAPSAC
 
-__all__ = ["MetricSAC", "MetricSACPolicy", "MetricCnnPolicy", "MetricMlpPolicy", "RAPSAC"]
+__all__ = [
+    "MetricSAC", "MetricSACPolicy", "MetricCnnPolicy", "MetricMlpPolicy",
+    "RAPSAC", "MICoSAC", "DBCSAC", "DrQSAC", "PixelSAC",
+]

@@ -1,0 +1,60 @@
+"""DBCSAC: SAC with the DBC bisimulation loss (Zhang et al. 2021), a peer of RAP in the paper (Sec. 4.2)."""
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.objectives.dbc import DBCObjective
+
+
+class DBCSAC(MetricSAC):
+    """SAC from pixels whose encoder is trained by the critic and DBC's losses: the L1
+    bisimulation regression against ``|r_i - r_j| + gamma * W2`` of a learned Gaussian dynamics
+    model, that model's NLL and a reward decoder. See :class:`MetricSAC` for the SAC part and
+    :class:`DBCObjective` for the losses.
+
+    The weights are DBC's released configuration: ``bisim_coef`` 0.5, dynamics and reward losses
+    unweighted (1). (DBC's ``decoder_weight_lambda`` is an L2 weight decay of the decoders'
+    optimiser, not a loss weight; it is not applied here.)
+
+    :param policy: "CnnPolicy", "MlpPolicy" or a policy class
+    :param env: environment or its id
+    :param bisim_coef: weight of the bisimulation loss (DBC: 0.5)
+    :param dynamics_coef: weight of the dynamics-model NLL (DBC: 1)
+    :param reward_coef: weight of the reward-decoder squared error (DBC: 1)
+    :param dynamics_sigma_bounds: (min, max) of the dynamics-model std (DBC: (1e-4, 10))
+    :param head_hidden: width of the dynamics model and reward decoder (DBC: 512)
+    :param kwargs: everything :class:`MetricSAC` takes
+    """
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        bisim_coef: float = 0.5,
+        dynamics_coef: float = 1.0,
+        reward_coef: float = 1.0,
+        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        head_hidden: int = 512,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(policy, env, _init_setup_model=False, **kwargs)
+        self.bisim_coef = bisim_coef
+        self.dynamics_coef = dynamics_coef
+        self.reward_coef = reward_coef
+        self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
+        self.head_hidden = head_hidden
+        if _init_setup_model:
+            self._setup_model()
+
+    def _make_objective(self) -> DBCObjective:
+        return DBCObjective(
+            self.features_dim,
+            self.action_dim,
+            bisim_coef=self.bisim_coef,
+            dynamics_coef=self.dynamics_coef,
+            reward_coef=self.reward_coef,
+            hidden=self.head_hidden,
+            dynamics_sigma_bounds=self.dynamics_sigma_bounds,
+        )

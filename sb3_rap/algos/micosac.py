@@ -1,0 +1,41 @@
+"""MICoSAC: SAC with the MICo loss (Castro et al. 2021), a peer of RAP in the paper (Sec. 4.1, Eq. 7)."""
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.objectives.mico import MICoObjective
+
+
+class MICoSAC(MetricSAC):
+    """SAC from pixels whose encoder is trained by the critic and the MICo loss: the sampled
+    "shift MICo" regression of Eq. 7 over all pairs of the batch, online distance against the
+    target encoder. See :class:`MetricSAC` for the SAC part and :class:`MICoObjective` for the loss.
+
+    MICo's agents mix ``(1 - w) * L_TD + w * L_MICo``; here, as for every objective of this
+    framework, ``mico_weight * L_MICo`` is added to the unscaled critic loss.
+
+    :param policy: "CnnPolicy", "MlpPolicy" or a policy class
+    :param env: environment or its id
+    :param mico_weight: weight of the MICo loss (MICo's value-based agents: 0.5)
+    :param beta: weight of the angle in MICo's distance U (MICo: 0.1)
+    :param kwargs: everything :class:`MetricSAC` takes
+    """
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        mico_weight: float = 0.5,
+        beta: float = 0.1,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(policy, env, _init_setup_model=False, **kwargs)
+        self.mico_weight = mico_weight
+        self.beta = beta
+        if _init_setup_model:
+            self._setup_model()
+
+    def _make_objective(self) -> MICoObjective:
+        return MICoObjective(mico_weight=self.mico_weight, beta=self.beta)

@@ -1,0 +1,77 @@
+"""The DBC objective (Zhang et al. 2021, "Learning Invariant Representations for RL without
+Reconstruction"): bisimulation loss with a learned Gaussian dynamics model and a reward decoder."""
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from sb3_rap.nn.distances import gaussian_w2
+from sb3_rap.nn.heads import DynamicsHead
+from sb3_rap.nn.losses import gaussian_nll
+from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch, random_pairs
+
+
+class DBCObjective(AuxiliaryObjective):
+    """``bisim_coef * L_bisim + dynamics_coef * L_P + reward_coef * L_R`` on one batch.
+
+    - L_bisim (DBC Eq. 4) over pairs (i, perm(i)) of a random permutation:
+      ``(||z_i - z_j||_1 - |r_i - r_j| - gamma * W2(P(z_i, a_i), P(z_j, a_j)))^2``, the target
+      (reward term and W2 between the predicted diagonal Gaussians) without gradient.
+    - L_P: Gaussian NLL of the stop-gradient next embedding phi_bar(s') under P(phi(s), a).
+    - L_R: squared error of the reward decoder R(z'_hat) at a sample z'_hat = mu + sigma * eps of
+      the predicted next embedding, as DBC's released code does.
+
+    DBC's paper writes the full-vector norms used here; its released code compares dimensions
+    one by one (smooth-L1 per dimension, per-dimension W2), which this class does not follow.
+
+    :param features_dim: embedding size n
+    :param action_dim: action size |A|
+    :param bisim_coef: weight of the bisimulation loss
+    :param dynamics_coef: weight of the dynamics-model NLL
+    :param reward_coef: weight of the reward-decoder loss
+    :param hidden: width of the dynamics model and reward decoder
+    :param dynamics_sigma_bounds: (min, max) of the dynamics-model std
+    """
+
+    def __init__(
+        self,
+        features_dim: int,
+        action_dim: int,
+        bisim_coef: float = 0.5,
+        dynamics_coef: float = 1.0,
+        reward_coef: float = 1.0,
+        hidden: int = 512,
+        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+    ) -> None:
+        super().__init__()
+        self.bisim_coef, self.dynamics_coef, self.reward_coef = bisim_coef, dynamics_coef, reward_coef
+        self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds)
+        # DBC's reward decoder: Linear -> LayerNorm -> ReLU -> Linear, a point prediction
+        self.reward_decoder = nn.Sequential(
+            nn.Linear(features_dim, hidden), nn.LayerNorm(hidden), nn.ReLU(), nn.Linear(hidden, 1)
+        )
+
+    def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
+        z = batch.z
+        mu_p, sigma_p = self.dynamics_head(z, batch.actions)
+        dynamics_loss = gaussian_nll(batch.z_next.detach(), mu_p, sigma_p)
+        z_next_sample = mu_p + sigma_p * torch.randn_like(sigma_p)
+        reward_loss = F.mse_loss(self.reward_decoder(z_next_sample).float(), batch.rewards.float())
+
+        j = random_pairs(z.shape[0], z.device)
+        # DBC Eq. 4: ||z_i - z_j||_1 against |r_i - r_j| + gamma * W2, the target without gradient
+        z_dist = (z.float() - z[j].float()).abs().sum(-1)
+        r = batch.rewards.float().reshape(-1)
+        mu, sigma = mu_p.detach(), sigma_p.detach()
+        target = (r - r[j]).abs() + batch.gamma * gaussian_w2(mu, sigma, mu[j], sigma[j])
+        bisim_loss = (z_dist - target).pow(2).mean()
+
+        total = self.bisim_coef * bisim_loss + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
+        logs = {
+            "bisim_loss": bisim_loss.detach(),
+            "dynamics_loss": dynamics_loss.detach(),
+            "reward_loss": reward_loss.detach(),
+            "embedding_distance": z_dist.detach().mean(),
+        }
+        return total, logs
