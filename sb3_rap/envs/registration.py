@@ -1,0 +1,47 @@
+"""Gymnasium ids of the package's envs (docs/ARCHITECTURE.md, "Environment conventions")."""
+from __future__ import annotations
+
+import gymnasium as gym
+
+from sb3_rap.envs.backgrounds import BACKGROUNDS
+from sb3_rap.envs.dmc import PAPER_TASKS
+
+ROBOSUITE_TASKS = ("Door", "TwoArmPegInHole")
+
+
+def dmc_id(domain: str, task: str, background: str) -> str:
+    """:return: the id of a paper DMC task with a background, e.g. ``DMC-cheetah-run-natural-v0``"""
+    return f"DMC-{domain}-{task}-{background}-v0"
+
+
+def robosuite_id(task: str, distracted: bool) -> str:
+    """:return: e.g. ``Robosuite-Door-v0`` or ``Robosuite-Door-distracted-v0``"""
+    return f"Robosuite-{task}-distracted-v0" if distracted else f"Robosuite-{task}-v0"
+
+
+def env_ids() -> list[str]:
+    """:return: every id this package registers"""
+    ids = [dmc_id(d, t, b) for d, t in PAPER_TASKS for b in BACKGROUNDS] + ["DMC-v0"]
+    ids += [robosuite_id(t, d) for t in ROBOSUITE_TASKS for d in (False, True)]
+    return ids + ["Highway-pixels-v0", "CARLA-Town04-v0"]
+
+
+def _register(env_id: str, entry_point: str, nondeterministic: bool = False, **kwargs) -> None:
+    if env_id not in gym.registry:
+        gym.register(id=env_id, entry_point=entry_point, kwargs=kwargs, nondeterministic=nondeterministic)
+
+
+def register_envs() -> None:
+    """Register all ids (idempotent). ``DMC-v0`` takes any suite task: ``gym.make("DMC-v0", domain=, task=)``."""
+    for domain, task in PAPER_TASKS:
+        for background in BACKGROUNDS:
+            _register(dmc_id(domain, task, background), "sb3_rap.envs.dmc:DMCEnv",
+                      domain=domain, task=task, background=background)
+    _register("DMC-v0", "sb3_rap.envs.dmc:DMCEnv")
+    for task in ROBOSUITE_TASKS:
+        for distracted in (False, True):
+            _register(robosuite_id(task, distracted), "sb3_rap.envs.robosuite:RobosuiteEnv",
+                      task=task, distracted=distracted)
+    _register("Highway-pixels-v0", "sb3_rap.envs.highway:HighwayPixelsEnv")
+    # A CARLA server is not deterministic under a seed (its physics and traffic run on their own).
+    _register("CARLA-Town04-v0", "sb3_rap.envs.carla:CarlaEnv", nondeterministic=True, town="Town04")
