@@ -1,0 +1,126 @@
+"""Robosuite Door and TwoArmPegInHole from pixels (paper Sec. 6): Panda arms, 20 Hz control,
+500-step episodes, 128x128 images, shaped reward; ``distracted`` re-draws the scene's look per episode.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from sb3_rap.envs.frame_stack import FrameStacker
+from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
+from sb3_rap.envs.robosuite_randomization import SceneRandomizer
+from sb3_rap.envs.splits import check_split, distraction_rng
+
+ROBOTS = {"Door": "Panda", "TwoArmPegInHole": ["Panda", "Panda"]}
+
+
+class RobosuiteEnv(gym.Env):
+    """A robosuite manipulation task seen through one camera.
+
+    :param task: ``"Door"`` or ``"TwoArmPegInHole"`` (other robosuite tasks work with ``robots=``)
+    :param distracted: re-draw arm and table colours, lighting and camera pose at each episode start
+    :param split: ``"train"`` or ``"eval"``: distinct random streams for the distraction
+    :param image_size: camera images are ``image_size x image_size``
+    :param frame_stack: number of stacked frames in an observation
+    :param camera: robosuite camera name
+    :param horizon: episode length in agent steps (ends by truncation)
+    :param control_freq: control rate in Hz (one agent step per control step)
+    :param reward_shaping: robosuite's dense (shaped) reward
+    :param robots: robot(s) for robosuite; ``None`` for Panda arm(s)
+    :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, task: str = "Door", distracted: bool = False, split: str = "train",
+                 image_size: int = 128, frame_stack: int = 3, camera: str = "agentview", horizon: int = 500,
+                 control_freq: int = 20, reward_shaping: bool = True, robots: str | list[str] | None = None,
+                 render_mode: str | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        check_split(split)
+        set_default_gl_backend()
+        try:
+            import mujoco
+            import robosuite
+        except ModuleNotFoundError as exc:
+            raise ModuleNotFoundError("Robosuite envs need robosuite: pip install 'sb3-rap[robosuite]'") from exc
+        except Exception as exc:  # robosuite loads the OpenGL backend at import time
+            raise gl_backend_error(exc) from exc
+        self.task, self.distracted, self.split = task, distracted, split
+        self.image_size, self.camera, self.horizon, self.render_mode = image_size, camera, horizon, render_mode
+        self.action_repeat = 1
+        self.max_episode_steps = horizon
+        try:
+            # Images are rendered by this class, not by robosuite's observables; no hard reset keeps
+            # resets fast (the scene is re-drawn in place instead).
+            self._env = robosuite.make(
+                task, robots=robots or ROBOTS.get(task, "Panda"), has_renderer=False,
+                has_offscreen_renderer=True, use_camera_obs=False, use_object_obs=False,
+                control_freq=control_freq, horizon=horizon, ignore_done=True, hard_reset=False,
+                reward_shaping=reward_shaping,
+            )
+        except (RuntimeError, ImportError, mujoco.FatalError) as exc:  # the GL context is made here
+            raise gl_backend_error(exc) from exc
+        model = self._env.sim.model._model
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, image_size)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, image_size)
+        self._randomizer = SceneRandomizer(model, camera) if distracted else None
+        low, high = self._env.action_spec
+        self._action_low, self._action_high = low, high
+        self.action_space = gym.spaces.Box(-1.0, 1.0, low.shape, np.float32)
+        self._stack = FrameStacker(frame_stack, image_size, image_size)
+        self.observation_space = self._stack.space
+        self.metadata = {**self.metadata, "render_fps": control_freq}
+        self._rng: np.random.Generator | None = None
+        self._t = 0
+
+    def _observe(self) -> np.ndarray:
+        frame = self._env.sim.render(width=self.image_size, height=self.image_size, camera_name=self.camera)
+        return np.ascontiguousarray(frame[::-1])  # OpenGL rows run bottom-up
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode (and, if distracted, draw the scene's look for it).
+
+        :param seed: seeds robosuite's initial states and the distraction stream
+        :param options: unused
+        :return: ``(observation, info)``
+        """
+        super().reset(seed=seed)
+        if seed is not None or self._rng is None:
+            task_seed, distraction_seed = self.np_random.integers(2**31, size=2)
+            # robosuite's placement sampler and robots hold this generator: reseed it in place.
+            self._env.rng.bit_generator.state = np.random.default_rng(int(task_seed)).bit_generator.state
+            self._rng = distraction_rng(int(distraction_seed), self.split)
+        self._env.reset()
+        if self._randomizer is not None:
+            self._randomizer.randomize(self._rng)
+            self._env.sim.forward()
+        self._t = 0
+        return self._stack.reset(self._observe()), {}
+
+    def step(self, action: np.ndarray):
+        """One control step.
+
+        :param action: in ``[-1, 1]``, rescaled to robosuite's action bounds
+        :return: ``(observation, reward, terminated, truncated, info)``
+        """
+        action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        action = self._action_low + (action + 1.0) * 0.5 * (self._action_high - self._action_low)
+        _, reward, _, info = self._env.step(action)
+        self._t += 1
+        obs = self._stack.push(self._observe())
+        return obs, float(reward), False, self._t >= self.horizon, info
+
+    def render(self) -> np.ndarray | None:
+        """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""
+        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None
+
+    @property
+    def sim(self):
+        """The robosuite ``MjSim`` (for inspection)."""
+        return self._env.sim
+
+    def close(self):
+        """Release the simulation and its renderer."""
+        self._env.close()
