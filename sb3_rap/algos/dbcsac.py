@@ -14,8 +14,10 @@ class DBCSAC(MetricSAC):
     :class:`DBCObjective` for the losses.
 
     The weights are DBC's released configuration: ``bisim_coef`` 0.5, dynamics and reward losses
-    unweighted (1). (DBC's ``decoder_weight_lambda`` is an L2 weight decay of the decoders'
-    optimiser, not a loss weight; it is not applied here.)
+    unweighted (1). DBC's ``decoder_weight_lambda`` (1e-7) is an L2 weight decay of the decoders'
+    optimiser, not a loss weight, and is not applied here. The dynamics model is the framework's
+    :class:`~sb3_rap.nn.heads.DynamicsHead` (RAP's; DBC's adds a LayerNorm after the hidden layer),
+    fitted to the target encoder's phi_bar(s') (DBC: the online encoder's, detached).
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id

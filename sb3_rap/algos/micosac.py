@@ -13,11 +13,12 @@ class MICoSAC(MetricSAC):
     target encoder. See :class:`MetricSAC` for the SAC part and :class:`MICoObjective` for the loss.
 
     MICo's agents mix ``(1 - w) * L_TD + w * L_MICo``; here, as for every objective of this
-    framework, ``mico_weight * L_MICo`` is added to the unscaled critic loss.
+    framework, ``mico_weight * L_MICo`` is added to the unscaled critic loss (with Adam, which
+    ignores a constant scale of the loss, MICo's ``w`` is ``mico_weight = w / (1 - w)``).
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
-    :param mico_weight: weight of the MICo loss (MICo's value-based agents: 0.5)
+    :param mico_weight: weight of the MICo loss (0.5, as MICo's IQN and QR-DQN agents' w)
     :param beta: weight of the angle in MICo's distance U (MICo: 0.1)
     :param kwargs: everything :class:`MetricSAC` takes
     """

@@ -24,6 +24,7 @@ class DBCObjective(AuxiliaryObjective):
 
     DBC's paper writes the full-vector norms used here; its released code compares dimensions
     one by one (smooth-L1 per dimension, per-dimension W2), which this class does not follow.
+    Like the sources, the recursion is not cut at terminal transitions.
 
     :param features_dim: embedding size n
     :param action_dim: action size |A|
