@@ -129,9 +129,9 @@ class FrameStackReplayBuffer(ReplayBuffer):
         if self.full or self.pos > 0:
             oldest = min(oldest, self.oldest_frame[(self.pos + 1) % self.buffer_size if self.full else 0])
         self._reserve(len(new_frames), oldest)
-        numbers = self.n_frames + np.arange(len(new_frames))
-        self.frames[numbers % len(self.frames)] = new_frames
-        self.n_frames += len(new_frames)
+        for frame in new_frames:
+            self.frames[self.n_frames % len(self.frames)] = frame
+            self.n_frames += 1
 
         self.obs_frames[self.pos] = obs_frames
         self.next_obs_frames[self.pos] = next_obs_frames
