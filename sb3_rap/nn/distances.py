@@ -4,25 +4,27 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-# Denominator guard of the cosine, as in MICo's angular distance.
-COS_EPS = 1e-9
+# Floor of the cosine's denominator, so that a zero vector gives cos = 0.
+COS_EPS = 1e-12
 
 
 def angle(x: Tensor, y: Tensor) -> Tensor:
     """Absolute angle theta(x, y) in [0, pi] between rows of ``x`` and ``y``.
 
-    ``cos = <x, y> / (||x|| ||y|| + eps)`` and ``theta = atan2(sqrt(1 - cos^2), cos)``.
+    ``cos = <x, y> / max(||x|| ||y||, eps)`` and ``theta = atan2(sqrt(1 - cos^2), cos)``.
     The square root is taken only where ``1 - cos^2 > 0``: parallel vectors get theta = 0 and
-    a zero vector gets theta = pi / 2, both with finite (zero) gradients instead of NaN.
+    a zero vector gets theta = pi / 2, both with finite gradients instead of NaN. Computed in
+    float64 (cheap at embedding size): in float32, 1 - cos^2 of parallel vectors is ~1e-7,
+    an angle error of ~3e-4 rad.
     """
-    x, y = x.float(), y.float()
+    x, y = x.double(), y.double()
     norms = torch.linalg.vector_norm(x, dim=-1) * torch.linalg.vector_norm(y, dim=-1)
-    cos = (x * y).sum(-1) / (norms + COS_EPS)
+    cos = (x * y).sum(-1) / norms.clamp_min(COS_EPS)
     sin2 = 1.0 - cos * cos
     positive = sin2 > 0
     # double-where: the untaken branch must have a finite gradient too
     sin = torch.where(positive, torch.where(positive, sin2, torch.ones_like(sin2)).sqrt(), torch.zeros_like(sin2))
-    return torch.atan2(sin, cos)
+    return torch.atan2(sin, cos).float()
 
 
 def rap_distance(x: Tensor, y: Tensor, k: float = 1e-5) -> Tensor:

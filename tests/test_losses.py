@@ -1,0 +1,122 @@
+"""Losses of sb3_rap.nn.losses and the RAP objective against values computed by hand."""
+import math
+
+import pytest
+import torch
+
+from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
+from sb3_rap.nn.losses import gaussian_nll, rap_loss
+from sb3_rap.objectives import rap as rap_module
+from sb3_rap.objectives.base import MetricBatch
+from sb3_rap.objectives.rap import RAPObjective
+
+
+def test_gaussian_nll_hand_values():
+    # 0.5 * ((1 - 0) / 2)^2 + log 2 and 0.5 * 0 + log 1 -> mean
+    target, mu, sigma = torch.tensor([1.0, 3.0]), torch.tensor([0.0, 3.0]), torch.tensor([2.0, 1.0])
+    expected = ((0.5 * 0.25 + math.log(2.0)) + 0.0) / 2
+    assert gaussian_nll(target, mu, sigma).item() == pytest.approx(expected, rel=1e-6)
+
+
+def test_gaussian_nll_minimum_is_at_the_true_std():
+    # E[NLL] over x ~ N(0, 0.3^2) is minimised at sigma = 0.3
+    x = torch.randn(200_000) * 0.3
+    sigmas = torch.tensor([0.1, 0.2, 0.3, 0.4, 0.6])
+    nll = torch.stack([gaussian_nll(x, torch.zeros_like(x), torch.full_like(x, s)) for s in sigmas])
+    assert sigmas[nll.argmin()].item() == pytest.approx(0.3)
+
+
+def test_rap_loss_hand_values():
+    # pair 1: d=3, d_next=2, gamma=0.5 -> (3 - 1)^2 = 4 ; target 2^2 - 0.5^2 - 1^2 = 2.75 ; (4 - 2.75)^2 = 1.5625
+    # pair 2: d=1, d_next=0 -> 1 ; target 0 - 0 - 0 = 0 ; 1
+    d, d_next = torch.tensor([3.0, 1.0]), torch.tensor([2.0, 0.0])
+    r_i, r_j = torch.tensor([1.0, 0.0]), torch.tensor([-1.0, 0.0])
+    s_i, s_j = torch.tensor([0.5, 0.0]), torch.tensor([1.0, 0.0])
+    assert rap_loss(d, d_next, r_i, r_j, s_i, s_j, 0.5).item() == pytest.approx((1.5625 + 1.0) / 2)
+    # without reward correction the target is 4: (4 - 4)^2 = 0 and 1
+    assert rap_loss(d, d_next, r_i, r_j, s_i, s_j, 0.5, reward_correction=False).item() == pytest.approx(0.5)
+    # Huber: |4 - 2.75| = 1.25 > 1 -> 0.75 ; |1 - 0| = 1 -> 0.5 * 1 = 0.5
+    assert rap_loss(d, d_next, r_i, r_j, s_i, s_j, 0.5, huber=True).item() == pytest.approx((0.75 + 0.5) / 2)
+
+
+def test_rap_loss_gradient_flows_only_through_d():
+    d = torch.tensor([3.0], requires_grad=True)
+    d_next = torch.tensor([2.0], requires_grad=True)
+    sigma = torch.tensor([0.5], requires_grad=True)
+    loss = rap_loss(d, d_next, torch.tensor([1.0]), torch.tensor([-1.0]), sigma, sigma, 0.5)
+    loss.backward()
+    # d/dd of ((d - 1)^2 - 3.5)^2 at d = 3 is 2 * (4 - 3.5) * 2 * (3 - 1) = 4
+    assert d.grad.item() == pytest.approx(4.0)
+    assert d_next.grad is None and sigma.grad is None
+
+
+def _objective_batch(n=4, features=3, action_dim=2):
+    g = torch.Generator().manual_seed(1)
+    z = torch.randn(n, features, generator=g, requires_grad=True)
+    return MetricBatch(
+        z=z,
+        z_next=torch.randn(n, features, generator=g),
+        z_target=None,
+        actions=torch.rand(n, action_dim, generator=g) * 2 - 1,
+        rewards=torch.randn(n, 1, generator=g),
+        dones=torch.zeros(n, 1),
+        gamma=0.9,
+    )
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"reward_correction": False},
+        {"learned_dynamics": False},
+        {"next_state_distance": "w2", "huber": True, "angle_weight": 1e-6},
+    ],
+)
+def test_rap_objective_matches_its_equations(monkeypatch, options):
+    """The objective's total equals alpha_RAP * Eq. 15 + alpha_P * L_P + L_r recomputed from its heads."""
+    perm = torch.tensor([2, 0, 3, 1])
+    monkeypatch.setattr(rap_module, "random_pairs", lambda n, device: perm)
+    objective = RAPObjective(3, 2, rap_coef=0.5, dynamics_coef=1e-4, reward_coef=1.0, hidden=8, **options)
+    batch = _objective_batch()
+    total, logs = objective(batch)
+
+    k = options.get("angle_weight", 1e-5)
+    mu_r, s_r = objective.reward_head(batch.z)
+    mu_p, s_p = objective.dynamics_head(batch.z, batch.actions)
+    r = batch.rewards[:, 0]
+    s = s_r[:, 0] if options.get("reward_correction", True) else torch.zeros(4)
+    if not options.get("learned_dynamics", True):
+        d_next = torch.stack([rap_distance(batch.z_next[i], batch.z_next[perm[i]], k) for i in range(4)])
+    elif options.get("next_state_distance") == "w2":
+        d_next = torch.stack([per_dim_gaussian_w2(mu_p[i], s_p[i], mu_p[perm[i]], s_p[perm[i]]) for i in range(4)])
+    else:
+        d_next = torch.stack([rap_distance(mu_p[i], mu_p[perm[i]], k) for i in range(4)])
+    d = torch.stack([rap_distance(batch.z[i], batch.z[perm[i]], k) for i in range(4)])
+    lhs = (d - 0.9 * d_next) ** 2
+    target = (r - r[perm]) ** 2 - s**2 - s[perm] ** 2
+    err = lhs - target
+    expected_rap = (torch.where(err.abs() < 1, 0.5 * err**2, err.abs() - 0.5) if options.get("huber") else err**2).mean()
+    expected_reward = (0.5 * ((batch.rewards - mu_r) / s_r) ** 2 + torch.log(s_r)).mean()
+    expected_dyn = (0.5 * ((batch.z_next - mu_p) / s_p) ** 2 + torch.log(s_p)).mean()
+
+    assert logs["rap_loss"].item() == pytest.approx(expected_rap.item(), rel=1e-5)
+    assert logs["reward_loss"].item() == pytest.approx(expected_reward.item(), rel=1e-5)
+    assert logs["dynamics_loss"].item() == pytest.approx(expected_dyn.item(), rel=1e-5)
+    expected_total = 0.5 * expected_rap + 1e-4 * expected_dyn + expected_reward
+    assert total.item() == pytest.approx(expected_total.item(), rel=1e-5)
+
+
+def test_rap_objective_trains_encoder_output_and_heads():
+    objective = RAPObjective(3, 2, hidden=8)
+    batch = _objective_batch()
+    total, _ = objective(batch)
+    total.backward()
+    assert batch.z.grad is not None and batch.z.grad.abs().sum() > 0
+    for head in (objective.reward_head, objective.dynamics_head):
+        assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in head.parameters())
+
+
+def test_rap_objective_rejects_unknown_next_state_distance():
+    with pytest.raises(ValueError, match="next_state_distance"):
+        RAPObjective(3, 2, next_state_distance="l2")

@@ -1,0 +1,242 @@
+"""RAPSAC structure, SB3 behaviour (save/load, logging, callbacks) and bad input."""
+from collections import defaultdict
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from conftest import TINY_CNN_KWARGS, TinyImageEnv
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.logger import configure
+
+from sb3_rap import RAPSAC
+from sb3_rap.algos.policies import BoundedActor
+from sb3_rap.objectives.rap import RAPObjective
+
+
+def tiny_rapsac(env=None, **kwargs):
+    params = dict(
+        buffer_size=500, learning_starts=32, batch_size=16, policy_kwargs=TINY_CNN_KWARGS, seed=0, device="cpu"
+    )
+    params.update(kwargs)
+    return RAPSAC("CnnPolicy", env or TinyImageEnv(), **params)
+
+
+def params_of(module):
+    return [p.detach().clone() for p in module.parameters()]
+
+
+def changed(before, module):
+    return any(not torch.equal(a, b) for a, b in zip(before, module.parameters()))
+
+
+def test_defaults_are_table_2_dmc_column():
+    model = RAPSAC("CnnPolicy", TinyImageEnv(size=84), buffer_size=10, device="cpu")
+    assert (model.batch_size, model.gamma, model.learning_rate) == (128, 0.99, 5e-4)
+    assert model.ent_coef_optimizer.param_groups[0]["lr"] == 1e-4
+    assert model.target_entropy == -1.0
+    assert (model.tau, model.encoder_tau) == (0.01, 0.05)
+    assert (model.target_update_interval, model.actor_update_interval) == (2, 2)
+    assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.5, 1e-4, 1e-5)
+    assert model.actor.log_std_bounds == (-10.0, 2.0)
+    encoder = model.policy.encoder
+    convs = [m for m in encoder.convs if isinstance(m, torch.nn.Conv2d)]
+    assert [c.kernel_size[0] for c in convs] == [3, 3, 3, 3]
+    assert [c.stride[0] for c in convs] == [2, 1, 1, 1]
+    assert all(c.out_channels == 32 for c in convs)
+    assert encoder.features_dim == 100 and isinstance(encoder.head[1], torch.nn.LayerNorm)
+    # App. B.3: 3 fully connected layers of width 1024 for actor and Q-networks
+    q_linears = [m for m in model.critic.q_networks[0] if isinstance(m, torch.nn.Linear)]
+    assert [m.out_features for m in q_linears] == [1024, 1024, 1]
+    assert isinstance(model.objective, RAPObjective)
+    assert model.objective.reward_head.net[0].out_features == 512
+
+
+def test_driving_encoder_variant():
+    from sb3_rap.nn.encoders import DRIVING_CONV
+
+    env = TinyImageEnv(size=84)
+    model = tiny_rapsac(env, policy_kwargs=dict(net_arch=[8], features_extractor_kwargs=DRIVING_CONV))
+    convs = [m for m in model.policy.encoder.convs if isinstance(m, torch.nn.Conv2d)]
+    assert [c.kernel_size[0] for c in convs] == [5, 3, 3, 3] and [c.stride[0] for c in convs] == [2, 2, 2, 2]
+    assert convs[0].out_channels == 64
+
+
+def test_one_encoder_shared_by_actor_and_critic():
+    model = tiny_rapsac()
+    policy = model.policy
+    assert policy.actor.features_extractor is policy.encoder
+    assert policy.critic.features_extractor is policy.encoder
+    assert policy.critic_target.features_extractor is policy.encoder_target
+    assert policy.encoder_target is not policy.encoder
+    encoder_ids = {id(p) for p in policy.encoder.parameters()}
+    actor_opt = {id(p) for g in model.actor.optimizer.param_groups for p in g["params"]}
+    critic_opt = {id(p) for g in model.critic.optimizer.param_groups for p in g["params"]}
+    assert not encoder_ids & actor_opt, "the actor must not train the encoder"
+    assert encoder_ids <= critic_opt, "the critic trains the encoder"
+    assert isinstance(model.actor, BoundedActor)
+
+
+def test_actor_step_leaves_encoder_unchanged():
+    model = tiny_rapsac()
+    model.learn(40)
+    obs = torch.as_tensor(model.replay_buffer.observations[:16, 0])
+    z = model.policy.extract_features(obs, model.policy.encoder).detach()
+    encoder_before, actor_before = params_of(model.policy.encoder), params_of(model.actor.latent_pi)
+    logs = defaultdict(list)
+    model._actor_and_alpha_step(z, torch.tensor(0.1), logs)
+    assert not changed(encoder_before, model.policy.encoder)
+    assert changed(actor_before, model.actor.latent_pi)
+
+
+def test_target_encoder_moves_by_tau_phi():
+    model = tiny_rapsac(encoder_tau=0.25, tau=0.5)
+    model.learn(40)
+    policy = model.policy
+    target_before = params_of(policy.encoder_target)
+    q_target_before = [p.detach().clone() for p in model._q_head_parameters(policy.critic_target)]
+    model._n_updates = 0  # a step on which targets update
+    model.train(gradient_steps=1, batch_size=16)
+    for old, online, new in zip(target_before, policy.encoder.parameters(), policy.encoder_target.parameters()):
+        torch.testing.assert_close(new, 0.75 * old + 0.25 * online)
+    q_online, q_target = model._q_head_parameters(policy.critic), model._q_head_parameters(policy.critic_target)
+    assert len(q_online) == len(q_target_before) > 0
+    for old, online, new in zip(q_target_before, q_online, q_target):
+        torch.testing.assert_close(new, 0.5 * old + 0.5 * online)
+    # an odd step (interval 2) leaves the targets alone
+    target_now = params_of(policy.encoder_target)
+    model.train(gradient_steps=1, batch_size=16)
+    assert not changed(target_now, policy.encoder_target)
+
+
+def test_rap_loss_changes_encoder_and_heads():
+    """With the critic loss switched off (zero learning rate on Q-heads is not enough: its gradient
+    would still reach the encoder), the RAP objective alone must move the encoder and the heads."""
+    model = tiny_rapsac()
+    model.learn(40)
+    data = model.replay_buffer.sample(16)
+    z = model.policy.extract_features(data.observations, model.policy.encoder)
+    z_next = model.policy.extract_features(data.next_observations, model.policy.encoder_target).detach()
+    from sb3_rap.objectives.base import MetricBatch
+
+    batch = MetricBatch(z, z_next, None, data.actions, data.rewards, data.dones, model.gamma)
+    encoder_before = params_of(model.policy.encoder)
+    heads_before = params_of(model.objective)
+    loss, _ = model.objective(batch)
+    model.critic.optimizer.zero_grad()
+    model.objective_optimizer.zero_grad()
+    loss.backward()
+    model.critic.optimizer.step()
+    model.objective_optimizer.step()
+    assert changed(encoder_before, model.policy.encoder)
+    assert changed(heads_before, model.objective)
+
+
+def test_train_logs_all_losses_to_sb3_logger(tmp_path):
+    model = tiny_rapsac()
+    model.set_logger(configure(str(tmp_path), ["csv", "tensorboard"]))
+    model.learn(100, log_interval=1)
+    import pandas as pd
+
+    progress = pd.read_csv(tmp_path / "progress.csv")
+    for key in ("train/rap_loss", "train/reward_loss", "train/dynamics_loss", "train/critic_loss",
+                "train/actor_loss", "train/ent_coef", "train/ent_coef_loss"):
+        assert key in progress and np.isfinite(progress[key].dropna()).all() and progress[key].notna().any(), key
+    assert list(tmp_path.glob("events.out.tfevents*")), "tensorboard events written"
+
+
+def test_save_load_round_trip_is_exact(tmp_path):
+    model = tiny_rapsac()
+    model.learn(80)
+    obs = model.replay_buffer.observations[:5, 0]
+    action_before, _ = model.predict(obs, deterministic=True)
+    model.save(tmp_path / "rapsac.zip")
+    loaded = RAPSAC.load(tmp_path / "rapsac.zip", env=TinyImageEnv(), device="cpu")
+
+    action_after, _ = loaded.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(action_before, action_after)
+    for name in ("encoder", "encoder_target", "critic_target"):
+        a, b = getattr(model.policy, name).state_dict(), getattr(loaded.policy, name).state_dict()
+        assert all(torch.equal(a[k], b[k]) for k in a), name
+    a, b = model.objective.state_dict(), loaded.objective.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    opt_a, opt_b = model.objective_optimizer.state_dict(), loaded.objective_optimizer.state_dict()
+    assert opt_a["state"].keys() == opt_b["state"].keys()
+    assert all(torch.equal(opt_a["state"][k]["exp_avg"], opt_b["state"][k]["exp_avg"]) for k in opt_a["state"])
+    assert torch.equal(model.log_ent_coef, loaded.log_ent_coef)
+    assert loaded.ent_coef_optimizer.param_groups[0]["lr"] == 1e-4
+    assert (loaded.encoder_tau, loaded.actor_update_interval, loaded.angle_weight) == (0.05, 2, 1e-5)
+
+    loaded.learn(60, reset_num_timesteps=False)  # continues
+    assert loaded.num_timesteps == 140
+
+
+def test_save_load_keeps_preset_and_ablation_options(tmp_path):
+    model = tiny_rapsac(preset="official", reward_correction=False, learned_dynamics=False)
+    model.save(tmp_path / "m.zip")
+    loaded = RAPSAC.load(tmp_path / "m.zip", device="cpu")
+    assert (loaded.angle_weight, loaded.next_state_distance, loaded.rap_huber) == (1e-6, "w2", True)
+    assert (loaded.critic_loss, loaded.max_grad_norm, tuple(loaded.reward_sigma_bounds)) == ("huber", 40.0, (1e-4, 1.0))
+    assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
+
+
+def test_official_preset_values_and_override():
+    model = tiny_rapsac(preset="official", angle_weight=1e-3)
+    assert model.angle_weight == 1e-3 and model.next_state_distance == "w2"
+    assert model.objective.reward_head.sigma_max == 1.0 and model.reward_coef == 0.5
+    with pytest.raises(ValueError, match="unknown preset"):
+        tiny_rapsac(preset="mine")
+
+
+def test_callbacks_progress_bar_and_evaluate_policy(tmp_path):
+    model = tiny_rapsac()
+    eval_cb = EvalCallback(TinyImageEnv(), eval_freq=30, n_eval_episodes=2, best_model_save_path=str(tmp_path))
+    ckpt_cb = CheckpointCallback(save_freq=50, save_path=str(tmp_path / "ckpt"))
+    model.learn(60, callback=[eval_cb, ckpt_cb], progress_bar=True)
+    assert (tmp_path / "best_model.zip").exists() and list((tmp_path / "ckpt").glob("*.zip"))
+    mean, std = evaluate_policy(model, TinyImageEnv(), n_eval_episodes=2)
+    assert math.isfinite(mean) and math.isfinite(std)
+
+
+@pytest.mark.parametrize("mixed_precision", [False, True])
+def test_learning_step_is_finite_in_fp32_and_bf16(mixed_precision):
+    model = tiny_rapsac(mixed_precision=mixed_precision)
+    model.learn(80)
+    for key in ("train/rap_loss", "train/critic_loss", "train/actor_loss"):
+        assert math.isfinite(model.logger.name_to_value[key])
+
+
+# ---------------------------------------------------------------------------------- bad input
+def test_discrete_action_space_is_rejected():
+    with pytest.raises(ValueError, match="continuous action space"):
+        RAPSAC("MlpPolicy", "CartPole-v1")
+
+
+def test_cnn_policy_rejects_vector_observations():
+    with pytest.raises(ValueError, match="image observation space.*MlpPolicy"):
+        RAPSAC("CnnPolicy", "Pendulum-v1")
+
+
+def test_mlp_policy_rejects_images():
+    with pytest.raises(ValueError, match="CnnPolicy"):
+        RAPSAC("MlpPolicy", TinyImageEnv())
+
+
+def test_too_small_image_is_rejected():
+    with pytest.raises(ValueError, match="too small for the encoder"):
+        RAPSAC("CnnPolicy", TinyImageEnv(size=8), policy_kwargs=dict(features_extractor_kwargs=dict(strides=(2, 2, 2, 2))))
+
+
+def test_nan_reward_in_batch_is_rejected():
+    env = TinyImageEnv(reward_fn=lambda t: float("nan") if t == 3 else 0.0)
+    model = tiny_rapsac(env, learning_starts=10, batch_size=64)
+    with pytest.raises(ValueError, match="non-finite reward"):
+        model.learn(200)
+
+
+def test_mlp_policy_runs_on_vector_observations():
+    model = RAPSAC("MlpPolicy", "Pendulum-v1", learning_starts=20, batch_size=16, policy_kwargs=dict(net_arch=[16]))
+    model.learn(60)
+    assert math.isfinite(model.logger.name_to_value["train/rap_loss"])
