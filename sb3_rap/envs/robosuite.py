@@ -76,6 +76,9 @@ class RobosuiteEnv(gym.Env):
         self._t = 0
 
     def _observe(self) -> np.ndarray:
+        # robosuite renders into whichever GL context is current; another renderer in this process
+        # (dm_control, mujoco.Renderer, a second robosuite env) may have made its own current.
+        self._env.sim._render_context_offscreen.gl_ctx.make_current()
         frame = self._env.sim.render(width=self.image_size, height=self.image_size, camera_name=self.camera)
         return np.ascontiguousarray(frame[::-1])  # OpenGL rows run bottom-up
 
