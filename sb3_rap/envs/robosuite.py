@@ -8,7 +8,6 @@ import numpy as np
 
 from sb3_rap.envs.frame_stack import FrameStacker
 from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
-from sb3_rap.envs.robosuite_randomization import SceneRandomizer
 from sb3_rap.envs.splits import check_split, distraction_rng
 
 ROBOTS = {"Door": "Panda", "TwoArmPegInHole": ["Panda", "Panda"]}
@@ -47,6 +46,7 @@ class RobosuiteEnv(gym.Env):
             raise ModuleNotFoundError("Robosuite envs need robosuite: pip install 'sb3-rap[robosuite]'") from exc
         except Exception as exc:  # robosuite loads the OpenGL backend at import time
             raise gl_backend_error(exc) from exc
+        from sb3_rap.envs.robosuite_randomization import SceneRandomizer
         self.task, self.distracted, self.split = task, distracted, split
         self.image_size, self.camera, self.horizon, self.render_mode = image_size, camera, horizon, render_mode
         self.action_repeat = 1
