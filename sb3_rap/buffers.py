@@ -21,21 +21,21 @@ class FrameStackReplayBuffer(ReplayBuffer):
     that keeps each frame once in a ring of frames; a transition keeps the numbers of its
     ``n_stack`` obs frames and ``n_stack`` next_obs frames, and sampling gathers them back.
 
-    Nothing about the padding at episode starts is assumed. An incoming obs frame reuses the frame
-    at the same place in the previous next_obs of its env when the two are equal (always inside an
+    Nothing about the padding at episode starts is assumed: an obs frame reuses the frame at the
+    same place in its env's previous next_obs when the two are equal (always so inside an
     episode); a next_obs frame reuses the obs frame one place later when equal (the stack shift);
-    the newest next_obs frame and every other frame are stored, a frame equal to the one just
-    stored before it in its stack (reset-frame padding) once. Stacks are rebuilt bit-exactly
-    whatever the env does; what it costs is one frame per transition inside an episode, plus the
-    distinct frames of each episode's first obs (1 with the reset frame repeated, 2 with zeros).
+    any other frame, and always the newest next_obs frame, is stored (a run of equal frames in a
+    new stack, like reset-frame padding, once). Stacks are rebuilt bit-exactly whatever the env
+    does, at one frame per env step inside an episode plus the distinct frames of each episode's
+    first obs (1 with the reset frame repeated, 2 with zero padding) instead of ``2 * n_stack``.
 
-    Memory bound: by these rules a transition references only frames referenced by the previous
-    transition of its env or stored with it, so no frame it uses is older than ``n_stack`` steps.
-    The ring starts with ``n_envs * (buffer_size / n_envs + n_stack)`` frames plus
-    ``FRAME_HEADROOM``; before overwriting a frame that a surviving transition references, it grows
-    (by at least ``FRAME_HEADROOM``, keeping every frame's number) to what the last
-    ``buffer_size / n_envs + n_stack`` steps stored: at most ``2 * n_stack`` frames per env step,
-    for a stream whose stacks never shift.
+    Memory bound: by these rules a transition references only frames of the previous transition
+    of its env or frames stored with it, so none older than ``n_stack`` steps, and the ring only
+    has to hold what the last ``buffer_size / n_envs + n_stack`` steps stored. It starts with
+    ``n_envs * (buffer_size / n_envs + n_stack) * (1 + FRAME_HEADROOM)`` frames; if a stream
+    stores more (episodes shorter than about 8 steps per extra frame stored at their start), it
+    grows by at least ``FRAME_HEADROOM`` before overwriting a frame that a stored transition uses.
+    The worst case, ``2 * n_stack`` frames per env step, needs stacks that never shift.
 
     Terminal observations (``infos[i]["terminal_observation"]``, passed by SB3 as next_obs), dones
     and ``handle_timeout_termination`` are handled as in SB3's ``ReplayBuffer``; for the same
