@@ -197,7 +197,7 @@ def test_pickle_of_a_partly_filled_buffer_holds_only_the_stored_frames():
     "space, kwargs, message",
     [
         (spaces.Dict({"image": image_space(2, 3)}), {}, "DictReplayBuffer"),
-        (spaces.Box(-1, 1, (6,), dtype=np.float32), {}, "ReplayBuffer"),
+        (spaces.Box(-1, 1, (6,), dtype=np.float32), {}, "use SB3's ReplayBuffer for other observations"),
         (spaces.Box(0, 255, (3, 8, 8), dtype=np.uint8), {}, "unstacked images use SB3's ReplayBuffer"),
         (spaces.Box(0, 255, (6, 8, 8), dtype=np.uint8), {"frame_channels": 4}, "set frame_channels"),
         (spaces.Box(0, 255, (84, 84, 9), dtype=np.uint8), {}, "VecTransposeImage"),
@@ -210,7 +210,7 @@ def test_rejects_what_it_cannot_store(space, kwargs, message):
 
 
 # ---------------------------------------------------------------- real envs through SB3's SAC
-class TinyImageEnv(gym.Env):
+class RandomFramesEnv(gym.Env):
     """Channel-last RGB frames drawn from the env's seeded generator; terminates at random,
     truncated by a TimeLimit."""
 
@@ -230,11 +230,11 @@ class TinyImageEnv(gym.Env):
 
 
 def make_env(stacking, size, n_envs=2, n_stack=3):
-    """A VecEnv of frame-stacked TinyImageEnvs: gymnasium's FrameStackObservation (repeated reset
+    """A VecEnv of frame-stacked RandomFramesEnvs: gymnasium's FrameStackObservation (repeated reset
     frame or zeros) transposed channel-first, or SB3's VecFrameStack (zeros; SAC transposes it)."""
 
     def single():
-        env = gym.wrappers.TimeLimit(TinyImageEnv(size), max_episode_steps=9)
+        env = gym.wrappers.TimeLimit(RandomFramesEnv(size), max_episode_steps=9)
         if stacking == "VecFrameStack":
             return env
         env = gym.wrappers.FrameStackObservation(env, n_stack, padding_type=stacking)
@@ -266,20 +266,12 @@ def test_same_samples_as_sb3_from_real_env(stacking):
     assert ours.observation_space.shape == (9, 16, 16)
     ours.learn(200)
     reference.learn(200)
+    assert reference.replay_buffer.full  # wrapped around
     assert reference.replay_buffer.dones.any() and reference.replay_buffer.timeouts.any()
     assert_same_samples(ours.replay_buffer, reference.replay_buffer)
 
 
-@pytest.fixture
-def one_torch_thread():
-    """Tiny networks on a shared CPU: one thread is much faster than several competing ones."""
-    threads = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(threads)
-
-
-def test_sac_cnn_policy_trains_and_replay_buffer_round_trips(tmp_path, one_torch_thread):
+def test_sac_cnn_policy_trains_and_replay_buffer_round_trips(tmp_path):
     """CnnPolicy SAC with this buffer trains to the very same weights as with SB3's (same batches),
     and save_replay_buffer / load_replay_buffer restore sampling bit-exactly."""
     models = []
