@@ -64,6 +64,13 @@ def test_driving_encoder_variant():
     assert convs[0].out_channels == 64
 
 
+def test_pixel_observations_use_the_frame_once_buffer():
+    from sb3_rap.buffers import FrameStackReplayBuffer
+
+    assert isinstance(tiny_rapsac().replay_buffer, FrameStackReplayBuffer)
+    assert type(tiny_rapsac(env=TinyImageEnv(channels=3)).replay_buffer).__name__ == "ReplayBuffer"
+
+
 def test_one_encoder_shared_by_actor_and_critic():
     model = tiny_rapsac()
     policy = model.policy
@@ -82,7 +89,7 @@ def test_one_encoder_shared_by_actor_and_critic():
 def test_actor_step_leaves_encoder_unchanged():
     model = tiny_rapsac()
     model.learn(40)
-    obs = torch.as_tensor(model.replay_buffer.observations[:16, 0])
+    obs = model.replay_buffer.sample(16).observations
     z = model.policy.extract_features(obs, model.policy.encoder).detach()
     encoder_before, actor_before = params_of(model.policy.encoder), params_of(model.actor.latent_pi)
     logs = defaultdict(list)
@@ -150,7 +157,7 @@ def test_train_logs_all_losses_to_sb3_logger(tmp_path):
 def test_save_load_round_trip_is_exact(tmp_path):
     model = tiny_rapsac()
     model.learn(80)
-    obs = model.replay_buffer.observations[:5, 0]
+    obs = model.replay_buffer.sample(5).observations.numpy().astype(np.uint8)
     action_before, _ = model.predict(obs, deterministic=True)
     model.save(tmp_path / "rapsac.zip")
     loaded = RAPSAC.load(tmp_path / "rapsac.zip", env=TinyImageEnv(), device="cpu")

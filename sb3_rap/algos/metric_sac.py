@@ -18,10 +18,12 @@ from stable_baselines3.common.base_class import maybe_make_env
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
+from sb3_rap.buffers import FrameStackReplayBuffer
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
 
 SelfMetricSAC = TypeVar("SelfMetricSAC", bound="MetricSAC")
@@ -53,8 +55,9 @@ class MetricSAC(SAC):
     :param train_freq: update the model every ``train_freq`` steps (or ``(n, "episode")``)
     :param gradient_steps: gradient steps per update (-1: as many as environment steps)
     :param action_noise: extra exploration noise (SB3)
-    :param replay_buffer_class: replay buffer class (SB3 ``ReplayBuffer`` by default)
-    :param replay_buffer_kwargs: its keyword arguments
+    :param replay_buffer_class: replay buffer class; None picks ``FrameStackReplayBuffer`` (each frame
+        stored once) for frame-stacked images and SB3's ``ReplayBuffer`` otherwise
+    :param replay_buffer_kwargs: its keyword arguments (``frame_channels``: channels per frame, 3)
     :param optimize_memory_usage: SB3's memory-saving buffer variant
     :param n_steps: n-step returns (SB3)
     :param ent_coef: entropy coefficient alpha; "auto" or "auto_<init>" learns it
@@ -167,6 +170,8 @@ class MetricSAC(SAC):
 
     # ------------------------------------------------------------------ set-up
     def _setup_model(self) -> None:
+        if self.replay_buffer_class is None and self._stores_frames_once():
+            self.replay_buffer_class = FrameStackReplayBuffer
         super()._setup_model()
         if self.ent_coef_optimizer is not None:
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.ent_coef_learning_rate)
@@ -177,6 +182,19 @@ class MetricSAC(SAC):
             self.objective_optimizer = self.policy.optimizer_class(
                 self.objective.parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
             )
+
+    def _stores_frames_once(self) -> bool:
+        """Frame-stacked channel-first images (n_stack >= 2 frames of ``frame_channels``) go to the
+        ``FrameStackReplayBuffer``; n-step returns and SB3's memory variant keep SB3's buffers."""
+        channels = self.replay_buffer_kwargs.get("frame_channels", 3)
+        space = self.observation_space
+        return (
+            self.n_steps == 1
+            and not self.optimize_memory_usage
+            and is_image_space(space, check_channels=False)
+            and space.shape[0] % channels == 0
+            and space.shape[0] // channels >= 2
+        )
 
     def _make_objective(self) -> Optional[AuxiliaryObjective]:
         """The auxiliary objective on the shared encoder; None for plain pixel SAC."""
