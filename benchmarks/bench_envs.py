@@ -14,7 +14,7 @@ import time
 import gymnasium as gym
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from sb3_rap.envs.backgrounds import composite
+from sb3_rap.envs.backgrounds import BACKGROUNDS, composite
 from sb3_rap.envs.dmc import PAPER_TASKS, DMCEnv
 from sb3_rap.envs.registration import ROBOSUITE_TASKS, dmc_id, robosuite_id
 
@@ -55,7 +55,8 @@ def compositing_cost(domain: str, task: str, fast_render: bool, repeats: int) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=100, help="agent steps per env (robosuite: half)")
     parser.add_argument("--only", default="dmc,robosuite,highway", help="comma-separated families")
     args = parser.parse_args()
@@ -64,8 +65,9 @@ def main() -> None:
     print("| env | mode | steps/s | frames/s |\n| --- | --- | ---: | ---: |")
     runs = []
     if "dmc" in families:
-        runs += [(dmc_id(d, t, b), b, {}) for d, t in PAPER_TASKS for b in ("none", "natural", "noise", "color")]
-        runs += [(dmc_id(d, t, "natural"), "natural, fast_render", {"fast_render": True}) for d, t in PAPER_TASKS]
+        runs += [(dmc_id(d, t, b), b, {}) for d, t in PAPER_TASKS for b in BACKGROUNDS]
+        runs += [(dmc_id(d, t, "natural"), "natural, fast_render", {"fast_render": True})
+                 for d, t in PAPER_TASKS]
     if "robosuite" in families:
         runs += [(robosuite_id(t, d), "distracted" if d else "plain", {"steps": args.steps // 2})
                  for t in ROBOSUITE_TASKS for d in (False, True)]
@@ -77,7 +79,8 @@ def main() -> None:
         print(f"| {env_id} | {mode} | {rate:.1f} | {rate * repeat:.0f} |", flush=True)
 
     if "dmc" in families:
-        print("\n| task | render | ms/render | ms/composite | composite / render |\n| --- | --- | ---: | ---: | ---: |")
+        print("\n| task | render | ms/render | ms/composite | composite / render |")
+        print("| --- | --- | ---: | ---: | ---: |")
         for domain, task in PAPER_TASKS:
             for fast in (False, True):
                 render, blend = compositing_cost(domain, task, fast, repeats=max(args.steps // 2, 10))

@@ -124,7 +124,8 @@ class World:
 
     def get_settings(self):
         copy = Settings()
-        copy.synchronous_mode, copy.fixed_delta_seconds = self.settings.synchronous_mode, self.settings.fixed_delta_seconds
+        copy.synchronous_mode = self.settings.synchronous_mode
+        copy.fixed_delta_seconds = self.settings.fixed_delta_seconds
         return copy
 
     def apply_settings(self, settings):
@@ -158,12 +159,14 @@ class World:
             if actor.blueprint.id == "sensor.camera.rgb":
                 width = int(actor.blueprint.get_attribute("image_size_x").value)
                 height = int(actor.blueprint.get_attribute("image_size_y").value)
-                shade = (sum(map(ord, self.weather)) + 37 * self.frame + int(actor.transform.rotation.yaw)) % 256
+                yaw = int(actor.transform.rotation.yaw)
+                shade = (sum(map(ord, self.weather)) + 37 * self.frame + yaw) % 256
                 pixels = np.random.default_rng(shade).integers(0, 256, (height, width, 4), dtype=np.uint8)
                 actor.callback(types.SimpleNamespace(frame=self.frame, width=width, height=height,
                                                      raw_data=pixels.tobytes()))
             elif self.frame in self.collision_at:
-                actor.callback(types.SimpleNamespace(frame=self.frame, normal_impulse=self.collision_at[self.frame]))
+                impulse = self.collision_at[self.frame]
+                actor.callback(types.SimpleNamespace(frame=self.frame, normal_impulse=impulse))
         return self.frame
 
 
@@ -228,7 +231,7 @@ def test_registered_env_passes_both_checkers_against_the_fake_server(world, list
 
 def test_five_cameras_side_by_side_and_frames_change(world, listening_port):
     env = make(listening_port, render_mode="rgb_array")
-    obs, info = env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
     cameras = [a for a in world.alive if a.blueprint.id == "sensor.camera.rgb"]
     assert sorted(c.transform.rotation.yaw for c in cameras) == [-120, -60, 0, 60, 120]
     assert all(c.blueprint.get_attribute("fov").value == "60.0" for c in cameras)
@@ -295,14 +298,14 @@ def test_no_server_fails_fast_with_a_clear_error(world):
     port = closed.getsockname()[1]
     closed.close()  # nothing listens on this port now
     start = time.perf_counter()
-    with pytest.raises(CarlaUnavailableError, match="no CARLA server at 127.0.0.1.*start a CARLA 0.9.16 server"):
+    with pytest.raises(CarlaUnavailableError, match="no CARLA server at 127.0.0.1.*start a CARLA 0.9.16"):
         make(port)
     assert time.perf_counter() - start < 2.0
 
 
 def test_real_client_times_out_with_a_clear_error(listening_port):
     """The real client connects to something that is not a CARLA server and gives up after the time-out."""
-    pytest.importorskip("carla", reason="the optional CARLA client is not installed (pip install carla==0.9.16)")
+    pytest.importorskip("carla", reason="the optional CARLA client is not installed (carla==0.9.16)")
     start = time.perf_counter()
     with pytest.raises(CarlaUnavailableError, match="did not answer within 0.3 s"):
         make(listening_port, timeout=0.3)

@@ -17,7 +17,7 @@ from sb3_rap.envs.backgrounds import BACKGROUNDS, background_mask
 from sb3_rap.envs.dmc import ACTION_REPEAT, PAPER_TASKS, DMCEnv
 from sb3_rap.envs.registration import dmc_id
 
-SMALL = dict(image_size=48, fast_render=True)
+SMALL = {"image_size": 48, "fast_render": True}
 DMC_IDS = [dmc_id(d, t, b) for d, t in PAPER_TASKS for b in BACKGROUNDS]
 
 
@@ -50,8 +50,8 @@ def test_registered_dmc_env_passes_both_checkers(env_id):
 
 @pytest.mark.parametrize("background", BACKGROUNDS)
 def test_frames_are_real_and_reproducible_under_a_seed(background):
-    make = lambda: gym.make(f"DMC-cheetah-run-{background}-v0", render_mode="rgb_array", **SMALL)  # noqa: E731
-    env_a, env_b = make(), make()
+    env_a, env_b = (gym.make(f"DMC-cheetah-run-{background}-v0", render_mode="rgb_array", **SMALL)
+                    for _ in range(2))
     obs_a, rew_a, info_a = rollout(env_a, seed=7, steps=5)
     obs_b, rew_b, info_b = rollout(env_b, seed=7, steps=5)
     for a, b in zip(obs_a, obs_b):
@@ -159,7 +159,8 @@ def test_bad_arguments_are_clear_errors():
 
 def test_missing_gl_backend_is_a_clear_error():
     code = "import sb3_rap.envs.dmc as d; d.DMCEnv('cartpole', 'swingup')"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+    result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
+                            timeout=120,
                             env={**os.environ, "MUJOCO_GL": "no-such-backend"})
     assert result.returncode != 0
     assert "GLBackendError" in result.stderr and "MUJOCO_GL=egl" in result.stderr

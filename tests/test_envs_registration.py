@@ -29,5 +29,5 @@ def test_registration_is_idempotent_as_rl_zoo_imports_the_package():
     before = dict(gym.registry)
     register_envs()
     assert dict(gym.registry) == before
-    assert gym.spec("DMC-cheetah-run-natural-v0").kwargs == dict(domain="cheetah", task="run",
-                                                                   background="natural")
+    kwargs = gym.spec("DMC-cheetah-run-natural-v0").kwargs
+    assert kwargs == {"domain": "cheetah", "task": "run", "background": "natural"}

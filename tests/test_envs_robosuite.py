@@ -54,10 +54,11 @@ def test_images_are_upright_real_and_reproducible(distracted_env):
     assert np.abs(frame.astype(int) - reference[::-1]).mean() > 10
     assert frame.std() > 10
     # Stepping after the other renderer also checks that robosuite renders into its own GL context.
-    steps = [distracted_env.step(np.full(distracted_env.action_space.shape, 0.5))[0] for _ in range(3)]
+    action = np.full(distracted_env.action_space.shape, 0.5)
+    steps = [distracted_env.step(action)[0] for _ in range(3)]
     again, _ = distracted_env.reset(seed=5)
     np.testing.assert_array_equal(obs, again)
-    np.testing.assert_array_equal(steps[0], distracted_env.step(np.full(distracted_env.action_space.shape, 0.5))[0])
+    np.testing.assert_array_equal(steps[0], distracted_env.step(action)[0])
 
 
 def test_scene_is_redrawn_per_episode_and_fixed_within_it(distracted_env):

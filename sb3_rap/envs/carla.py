@@ -74,7 +74,8 @@ class CarlaEnv(gym.Env):
         check_split(split)
         self.split, self.render_mode = split, render_mode
         self.image_size, self.fov, self.num_vehicles = image_size, fov, num_vehicles
-        self.action_repeat, self.episode_frames, self.frame_seconds = action_repeat, episode_frames, frame_seconds
+        self.action_repeat, self.episode_frames = action_repeat, episode_frames
+        self.frame_seconds = frame_seconds
         self.collision_penalty, self.steer_penalty = collision_penalty, steer_penalty
         self.max_episode_steps = math.ceil(episode_frames / action_repeat)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)  # [throttle (+) / brake (-), steer]
@@ -134,8 +135,8 @@ class CarlaEnv(gym.Env):
             mount = carla.Transform(carla.Location(x=0.8, z=1.7), carla.Rotation(yaw=yaw))
             self._camera_queues.append(self._spawn_sensor(camera_bp, mount))
         self._collisions = self._spawn_sensor(library.find("sensor.other.collision"), carla.Transform())
-        car_bps = [bp for bp in library.filter("vehicle.*")
-                   if bp.has_attribute("number_of_wheels") and bp.get_attribute("number_of_wheels").as_int() == 4]
+        car_bps = [bp for bp in library.filter("vehicle.*") if bp.has_attribute("number_of_wheels")
+                   and bp.get_attribute("number_of_wheels").as_int() == 4]
         for i in order[1:self.num_vehicles + 1]:
             other = world.try_spawn_actor(car_bps[rng.integers(len(car_bps))], spawn_points[i])
             if other is not None:
@@ -212,7 +213,8 @@ class CarlaEnv(gym.Env):
             image, frame_progress, frame_impulse = self._tick()
             progress += frame_progress
             impulse += frame_impulse
-            reward += frame_progress - self.collision_penalty * frame_impulse - self.steer_penalty * abs(steer)
+            reward += (frame_progress - self.collision_penalty * frame_impulse
+                       - self.steer_penalty * abs(steer))
             self._frames += 1
         info = {"weather": self._weather, "progress": progress, "collision_impulse": impulse}
         return self._stack.push(image), reward, False, self._frames >= self.episode_frames, info

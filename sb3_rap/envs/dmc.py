@@ -17,7 +17,8 @@ from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
 from sb3_rap.envs.splits import check_split, distraction_rng
 
 # Table 3 of the paper; other tasks default to DEFAULT_ACTION_REPEAT.
-ACTION_REPEAT = {("cartpole", "swingup"): 8, ("cheetah", "run"): 4, ("finger", "spin"): 2, ("walker", "walk"): 2}
+ACTION_REPEAT = {("cartpole", "swingup"): 8, ("cheetah", "run"): 4, ("finger", "spin"): 2,
+                 ("walker", "walk"): 2}
 PAPER_TASKS = tuple(ACTION_REPEAT)
 DEFAULT_ACTION_REPEAT = 2
 

@@ -43,7 +43,8 @@ class HighwayPixelsEnv(gym.Env):
         try:
             from highway_env.envs.highway_env import HighwayEnvFast
         except ModuleNotFoundError as exc:
-            raise ModuleNotFoundError("the highway env needs highway-env: pip install 'sb3-rap[highway]'") from exc
+            raise ModuleNotFoundError("the highway env needs highway-env: "
+                                      "pip install 'sb3-rap[highway]'") from exc
         self.split, self.render_mode = split, render_mode
         self.distance_scale, self.collision_penalty = distance_scale, collision_penalty
         self.action_repeat = 1
@@ -101,7 +102,8 @@ class HighwayPixelsEnv(gym.Env):
         reward = self.distance_scale * (x - self._x) - self.collision_penalty * float(terminated)
         self._x = x
         info = {"crashed": bool(info["crashed"]), "speed": float(info["speed"])}
-        return self._stack.push(self._observe()), reward, bool(terminated), bool(truncated and not terminated), info
+        truncated = bool(truncated) and not terminated
+        return self._stack.push(self._observe()), reward, bool(terminated), truncated, info
 
     def render(self) -> np.ndarray | None:
         """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""

@@ -32,7 +32,7 @@ def _register(env_id: str, entry_point: str, nondeterministic: bool = False, **k
 
 
 def register_envs() -> None:
-    """Register all ids (idempotent). ``DMC-v0`` takes any suite task: ``gym.make("DMC-v0", domain=, task=)``."""
+    """Register all ids (idempotent); ``DMC-v0`` takes any suite task via ``domain=`` and ``task=``."""
     for domain, task in PAPER_TASKS:
         for background in BACKGROUNDS:
             _register(dmc_id(domain, task, background), "sb3_rap.envs.dmc:DMCEnv",

@@ -43,12 +43,14 @@ class RobosuiteEnv(gym.Env):
             import mujoco
             import robosuite
         except ModuleNotFoundError as exc:
-            raise ModuleNotFoundError("Robosuite envs need robosuite: pip install 'sb3-rap[robosuite]'") from exc
+            raise ModuleNotFoundError("Robosuite envs need robosuite: "
+                                      "pip install 'sb3-rap[robosuite]'") from exc
         except Exception as exc:  # robosuite loads the OpenGL backend at import time
             raise gl_backend_error(exc) from exc
         from sb3_rap.envs.robosuite_randomization import SceneRandomizer
         self.task, self.distracted, self.split = task, distracted, split
-        self.image_size, self.camera, self.horizon, self.render_mode = image_size, camera, horizon, render_mode
+        self.image_size, self.camera, self.horizon = image_size, camera, horizon
+        self.render_mode = render_mode
         self.action_repeat = 1
         self.max_episode_steps = horizon
         try:
@@ -62,10 +64,7 @@ class RobosuiteEnv(gym.Env):
             )
         except (RuntimeError, ImportError, mujoco.FatalError) as exc:  # the GL context is made here
             raise gl_backend_error(exc) from exc
-        model = self._env.sim.model._model
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, image_size)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, image_size)
-        self._randomizer = SceneRandomizer(model, camera) if distracted else None
+        self._randomizer = SceneRandomizer(self._env.sim.model._model, camera) if distracted else None
         low, high = self._env.action_spec
         self._action_low, self._action_high = low, high
         self.action_space = gym.spaces.Box(-1.0, 1.0, low.shape, np.float32)

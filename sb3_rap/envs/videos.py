@@ -59,8 +59,8 @@ def find_clips(folder: Path) -> list[Clip]:
         dirs.sort()
         root_path = Path(root)
         if any(f.lower().endswith(IMAGE_EXTENSIONS) for f in files):
-            clips.append(Clip(root_path.relative_to(folder).as_posix() if root_path != folder else folder.name,
-                              root_path))
+            name = root_path.relative_to(folder).as_posix() if root_path != folder else folder.name
+            clips.append(Clip(name, root_path))
         for f in sorted(files):
             if f.lower().endswith(VIDEO_EXTENSIONS):
                 path = root_path / f
@@ -147,7 +147,7 @@ def decode_clip(path: Path, size: int, max_frames: int) -> np.ndarray:
     return _decode_cached(str(path), path.stat().st_mtime_ns, size, max_frames)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _decode_cached(path: str, _mtime_ns: int, size: int, max_frames: int) -> np.ndarray:
     import cv2
 
