@@ -41,13 +41,14 @@ def rows_to_show(fast_render: bool):
 
 
 def episode_frames(env: gym.Env, episodes: int, steps: int) -> list[np.ndarray]:
-    """The newest frame after ``steps`` random actions (or the episode's end), for each episode."""
+    """The newest frame after ``steps`` gentle random actions (or the episode's end), for each episode."""
     frames = []
     env.action_space.seed(0)
     for episode in range(episodes):
         obs, _ = env.reset(seed=episode)
         for _ in range(steps):
-            obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            # Scaled down: full random steering drives the highway car off the road within a second.
+            obs, _, terminated, truncated, _ = env.step(0.3 * env.action_space.sample())
             if terminated or truncated:
                 break
         frames.append(obs[-3:].transpose(1, 2, 0))

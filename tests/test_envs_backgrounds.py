@@ -148,3 +148,13 @@ def test_dmc_env_uses_a_user_folder(footage_dir):
                  fast_render=True)
     names = {env.reset(seed=s)[1]["background"] for s in range(6)}
     assert names == {"davis/bear", "kinetics/driving_car_1"}
+
+
+def test_opencv_doc_clips_join_the_packaged_footage(tmp_path, monkeypatch):
+    import sb3_rap.envs.videos as videos
+
+    write_video(tmp_path / "examples" / "data" / "vtest.avi")
+    write_sequence(tmp_path / "examples" / "data" / "images")  # sample images are not a clip
+    monkeypatch.setattr(videos, "OPENCV_DOC_DIR", tmp_path)
+    names = [c.name for c in packaged_clips()]
+    assert "opencv-doc/examples/data/vtest" in names and not any(n.endswith("images") for n in names)
