@@ -119,8 +119,7 @@ def test_target_encoder_moves_by_tau_phi():
 
 
 def test_rap_loss_changes_encoder_and_heads():
-    """With the critic loss switched off (zero learning rate on Q-heads is not enough: its gradient
-    would still reach the encoder), the RAP objective alone must move the encoder and the heads."""
+    """The RAP objective alone, through its own optimiser, moves the encoder and the heads."""
     model = tiny_rapsac()
     model.learn(40)
     data = model.replay_buffer.sample(16)
@@ -132,13 +131,26 @@ def test_rap_loss_changes_encoder_and_heads():
     encoder_before = params_of(model.policy.encoder)
     heads_before = params_of(model.objective)
     loss, _ = model.objective(batch)
-    model.critic.optimizer.zero_grad()
     model.objective_optimizer.zero_grad()
     loss.backward()
-    model.critic.optimizer.step()
     model.objective_optimizer.step()
     assert changed(encoder_before, model.policy.encoder)
     assert changed(heads_before, model.objective)
+
+
+def test_critic_and_rap_losses_step_the_encoder_with_separate_adams():
+    """Algorithm 1 steps 3 and 8: the encoder is in the critic's optimiser and in the objective's,
+    each with its own Adam moments, and both moments are filled by one gradient step."""
+    model = tiny_rapsac()
+    model.learn(40)
+    encoder = list(model.policy.encoder.parameters())
+    in_objective = {id(p) for g in model.objective_optimizer.param_groups for p in g["params"]}
+    assert {id(p) for p in encoder} <= in_objective
+    assert {id(p) for p in model.objective.parameters()} <= in_objective
+    critic_state, objective_state = model.critic.optimizer.state, model.objective_optimizer.state
+    first = encoder[0]
+    assert not torch.equal(critic_state[first]["exp_avg"], objective_state[first]["exp_avg"])
+    assert int(critic_state[first]["step"]) == int(objective_state[first]["step"]) == model._n_updates
 
 
 def test_train_logs_all_losses_to_sb3_logger(tmp_path):

@@ -33,11 +33,13 @@ class MetricSAC(SAC):
     """Soft Actor-Critic from pixels with a shared encoder (paper App. B) and an optional
     auxiliary representation objective. Defaults are the DMC column of Table 2.
 
-    One gradient step (Algorithm 1, with the joint optimisation of Sec. 5.4):
+    One gradient step (Algorithm 1):
 
     1. encode the batch once: ``z = phi(s)`` with gradient, ``z' = phi_bar(s')`` without;
-    2. critic: clipped double-Q TD loss on ``z``; the auxiliary loss on the same ``z`` is added,
-       and one backward pass trains Q-heads, encoder and auxiliary heads together;
+    2. critic: clipped double-Q TD loss on ``z``, stepped by the critic's Adam (Q-heads and encoder);
+       the auxiliary loss on the same ``z``, stepped by its own Adam (encoder and auxiliary heads).
+       Both gradients are taken at the same parameters, so each loss keeps its own Adam
+       normalisation, as with the separate updates of Algorithm 1;
     3. every ``actor_update_interval`` steps: actor on the detached ``z`` against the updated
        Q-heads, then the entropy coefficient alpha;
     4. every ``target_update_interval`` steps: Q-heads soft update with ``tau`` (tau_Q) and the
@@ -178,10 +180,16 @@ class MetricSAC(SAC):
         objective = self._make_objective()
         self.objective = None if objective is None else objective.to(self.device)
         self.objective_optimizer = None
-        if self.objective is not None and len(list(self.objective.parameters())) > 0:
+        if self.objective is not None:
+            # Algorithm 1 step 8 (and steps 6-7): its own Adam over the encoder and the heads, beside the
+            # critic's Adam over Q-heads and encoder (Table 2 lists an encoder learning rate of its own)
             self.objective_optimizer = self.policy.optimizer_class(
-                self.objective.parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
+                self._objective_parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
             )
+
+    def _objective_parameters(self) -> list[th.nn.Parameter]:
+        assert self.objective is not None
+        return [*self.policy.encoder.parameters(), *self.objective.parameters()]
 
     def _stores_frames_once(self) -> bool:
         """Frame-stacked channel-first images (n_stack >= 2 frames of ``frame_channels``) go to the
@@ -274,9 +282,9 @@ class MetricSAC(SAC):
             target_rep = target_q.repeat(m, 1)
             loss_fn = F.smooth_l1_loss if self.critic_loss == "huber" else F.mse_loss
             critic_loss = sum(loss_fn(q, target_rep) for q in current_q)
-            loss = critic_loss
             batch_size = data.rewards.shape[0]
             z = z_all[:batch_size]
+            aux_loss = None
             if self.objective is not None:
                 batch = MetricBatch(
                     z=z,
@@ -288,19 +296,23 @@ class MetricSAC(SAC):
                     gamma=self.gamma,
                 )
                 aux_loss, aux_logs = self.objective(batch)
-                loss = loss + aux_loss
                 for key, value in aux_logs.items():
                     logs[key].append(value)
         logs["critic_loss"].append(critic_loss.detach())
 
+        # Two optimiser steps on one forward pass (Algorithm 1 steps 3 and 6-8): both gradients are taken
+        # at the current parameters before either optimiser moves them.
+        if aux_loss is not None:
+            aux_params = self._objective_parameters()
+            aux_grads = th.autograd.grad(aux_loss, aux_params, retain_graph=True, allow_unused=True)
         self.critic.optimizer.zero_grad(set_to_none=True)
-        if self.objective_optimizer is not None:
-            self.objective_optimizer.zero_grad(set_to_none=True)
-        loss.backward()
+        critic_loss.backward()
         if self.max_grad_norm is not None:
             th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.critic.optimizer.step()
-        if self.objective_optimizer is not None:
+        if aux_loss is not None:
+            for param, grad in zip(aux_params, aux_grads):
+                param.grad = grad
             self.objective_optimizer.step()
 
         if step % self.actor_update_interval == 0:
