@@ -1,13 +1,15 @@
 """Gradient steps per second of RAP and its peers, side by side, as ratios to PixelSAC.
 
-Every algorithm gets the same pre-filled replay buffer contents (random 9x84x84 uint8 images),
+Every algorithm gets the same pre-filled replay buffer contents (a stream of random 3x84x84 uint8
+frames stacked by 3 into 9x84x84 observations; MetricSAC's default buffer for them),
 the paper's encoder and networks (MetricSAC defaults: Table 2), batch 128, and is timed on
 ``model.train(gradient_steps=steps, batch_size=128)`` after ``warmup`` untimed steps. With
 ``--rounds`` > 1 the algorithms are timed in turn, round after round (each round starting with
-the next algorithm), and the median is kept.
+the next algorithm), and the median is kept. Rates are given in wall-clock time and in this
+process's CPU time (user + system), the steadier figure on a machine shared with other jobs.
 
     python benchmarks/bench_algos.py                 # 5 warm-up + 10 timed steps each
-    python benchmarks/bench_algos.py --steps 5 --rounds 3 --threads 1
+    python benchmarks/bench_algos.py --steps 5 --rounds 5 --threads 1
 """
 from __future__ import annotations
 
@@ -44,11 +46,10 @@ def build(algo: type, args: argparse.Namespace, transitions: dict[str, np.ndarra
     model = algo("CnnPolicy", ImageSpaces(args.image_size, args.action_dim), buffer_size=args.buffer, seed=0, device="cpu",
                  mixed_precision=args.bf16)
     model.set_logger(Logger(folder=None, output_formats=[]))
-    for i in range(args.buffer):
-        model.replay_buffer.add(
-            transitions["obs"][i : i + 1], transitions["next_obs"][i : i + 1], transitions["actions"][i : i + 1],
-            transitions["rewards"][i : i + 1], np.zeros(1), [{}],
-        )
+    frames, size = transitions["frames"], args.image_size
+    for t in range(args.buffer):  # one stream of stacks of 3 frames: next_obs is obs shifted by one frame
+        obs, next_obs = frames[t : t + 3].reshape(1, 9, size, size), frames[t + 1 : t + 4].reshape(1, 9, size, size)
+        model.replay_buffer.add(obs, next_obs, transitions["actions"][t : t + 1], transitions["rewards"][t : t + 1], np.zeros(1), [{}])
     return model
 
 
@@ -68,10 +69,8 @@ def main() -> None:
         torch.set_num_threads(args.threads)
 
     rng = np.random.default_rng(0)
-    shape = (args.buffer, 9, args.image_size, args.image_size)
     transitions = dict(
-        obs=rng.integers(0, 256, shape, dtype=np.uint8),
-        next_obs=rng.integers(0, 256, shape, dtype=np.uint8),
+        frames=rng.integers(0, 256, (args.buffer + 3, 3, args.image_size, args.image_size), dtype=np.uint8),
         actions=rng.uniform(-1, 1, (args.buffer, args.action_dim)).astype(np.float32),
         rewards=rng.uniform(0, 1, args.buffer).astype(np.float32),
     )
@@ -79,22 +78,27 @@ def main() -> None:
     for model in models.values():
         model.train(gradient_steps=args.warmup, batch_size=args.batch_size)
 
+    # wall-clock rate, and the rate in this process's CPU time (robust to other jobs on a shared machine)
     rates: dict[str, list[float]] = {name: [] for name in models}
+    cpu_rates: dict[str, list[float]] = {name: [] for name in models}
     names = list(models)
     for r in range(args.rounds):
         for name in names[r % len(names) :] + names[: r % len(names)]:  # each round starts one further on
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.process_time()
             models[name].train(gradient_steps=args.steps, batch_size=args.batch_size)
             rates[name].append(args.steps / (time.perf_counter() - start))
+            cpu_rates[name].append(args.steps / (time.process_time() - cpu_start))
 
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch_size}, "
+          f"{type(models['PixelSAC'].replay_buffer).__name__}, "
           f"9x{args.image_size}x{args.image_size}, {'bf16 autocast' if args.bf16 else 'fp32'}, "
           f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} round(s)")
-    base = statistics.median(rates["PixelSAC"])
-    print(f"| algorithm | gradient steps/s | ms/step | ratio to PixelSAC |\n| --- | --- | --- | --- |")
-    for name, values in rates.items():
-        rate = statistics.median(values)
-        print(f"| {name} | {rate:.2f} | {1000 / rate:.0f} | {rate / base:.2f} |")
+    base, cpu_base = statistics.median(rates["PixelSAC"]), statistics.median(cpu_rates["PixelSAC"])
+    print("| algorithm | steps/s (wall) | ratio to PixelSAC (wall) | steps/s (CPU time) | ratio to PixelSAC (CPU time) |")
+    print("| --- | --- | --- | --- | --- |")
+    for name in names:
+        rate, cpu_rate = statistics.median(rates[name]), statistics.median(cpu_rates[name])
+        print(f"| {name} | {rate:.2f} | {rate / base:.2f} | {cpu_rate:.2f} | {cpu_rate / cpu_base:.2f} |")
 
 
 if __name__ == "__main__":

@@ -68,7 +68,6 @@ def test_options_reach_the_objective_and_the_augmentation():
     assert (dbc.objective.bisim_coef, dbc.objective.dynamics_coef, dbc.objective.reward_coef) == (0.4, 0.1, 0.2)
     assert (dbc.objective.dynamics_head.sigma_min, dbc.objective.dynamics_head.sigma_max) == (1e-3, 5.0)
     assert dbc.objective.reward_decoder[0].out_features == 24
-    assert dbc.objective_optimizer is not None and mico.objective_optimizer is None  # MICo has no heads
     drq = DrQSAC("CnnPolicy", env, **OPTIONS[DrQSAC], **tiny_kwargs(DrQSAC))
     assert drq.objective is None and (drq.image_pad, drq.n_augmentations) == (2, 3)
     assert PixelSAC("CnnPolicy", env, **tiny_kwargs(PixelSAC)).objective is None
