@@ -12,9 +12,10 @@ class MICoSAC(MetricSAC):
     "shift MICo" regression of Eq. 7 over all pairs of the batch, online distance against the
     target encoder. See :class:`MetricSAC` for the SAC part and :class:`MICoObjective` for the loss.
 
-    MICo's agents mix ``(1 - w) * L_TD + w * L_MICo``; here, as for every objective of this
-    framework, ``mico_weight * L_MICo`` is added to the unscaled critic loss (with Adam, which
-    ignores a constant scale of the loss, MICo's ``w`` is ``mico_weight = w / (1 - w)``).
+    MICo's agents put ``(1 - w) * L_TD + w * L_MICo`` through one optimiser. :class:`MetricSAC`
+    gives the auxiliary loss an Adam step of its own, and Adam ignores a constant factor on its
+    loss (up to its eps): as MICo's loss is the objective's only one, ``mico_weight`` changes
+    little there (0 switches the loss off).
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
