@@ -43,18 +43,22 @@ class ImageSpaces(gym.Env):
 
 
 def build(algo: type, args: argparse.Namespace, transitions: dict[str, np.ndarray]):
-    model = algo("CnnPolicy", ImageSpaces(args.image_size, args.action_dim), buffer_size=args.buffer, seed=0, device="cpu",
-                 mixed_precision=args.bf16)
+    env = ImageSpaces(args.image_size, args.action_dim)
+    model = algo("CnnPolicy", env, buffer_size=args.buffer, seed=0, device="cpu", mixed_precision=args.bf16)
     model.set_logger(Logger(folder=None, output_formats=[]))
     frames, size = transitions["frames"], args.image_size
     for t in range(args.buffer):  # one stream of stacks of 3 frames: next_obs is obs shifted by one frame
-        obs, next_obs = frames[t : t + 3].reshape(1, 9, size, size), frames[t + 1 : t + 4].reshape(1, 9, size, size)
-        model.replay_buffer.add(obs, next_obs, transitions["actions"][t : t + 1], transitions["rewards"][t : t + 1], np.zeros(1), [{}])
+        obs = frames[t : t + 3].reshape(1, 9, size, size)
+        next_obs = frames[t + 1 : t + 4].reshape(1, 9, size, size)
+        action, reward = transitions["actions"][t : t + 1], transitions["rewards"][t : t + 1]
+        model.replay_buffer.add(obs, next_obs, action, reward, np.zeros(1), [{}])
     return model
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--warmup", type=int, default=5, help="untimed gradient steps per algorithm")
     parser.add_argument("--steps", type=int, default=10, help="timed gradient steps per algorithm and round")
     parser.add_argument("--rounds", type=int, default=1, help="timing rounds (median kept)")
@@ -94,7 +98,8 @@ def main() -> None:
           f"9x{args.image_size}x{args.image_size}, {'bf16 autocast' if args.bf16 else 'fp32'}, "
           f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} round(s)")
     base, cpu_base = statistics.median(rates["PixelSAC"]), statistics.median(cpu_rates["PixelSAC"])
-    print("| algorithm | steps/s (wall) | ratio to PixelSAC (wall) | steps/s (CPU time) | ratio to PixelSAC (CPU time) |")
+    print("| algorithm | steps/s (wall) | ratio to PixelSAC (wall) "
+          "| steps/s (CPU time) | ratio to PixelSAC (CPU time) |")
     print("| --- | --- | --- | --- | --- |")
     for name in names:
         rate, cpu_rate = statistics.median(rates[name]), statistics.median(cpu_rates[name])

@@ -15,7 +15,8 @@ GAMMA = 0.2
 
 
 class FixedDynamics(nn.Module):
-    """Predicts the same Gaussians whatever the input: mu_0 = (0, 0), mu_1 = (3, 0), sigma_0 = (1, 1), sigma_1 = (1, 5)."""
+    """Predicts the same Gaussians whatever the input:
+    mu_0 = (0, 0), mu_1 = (3, 0), sigma_0 = (1, 1), sigma_1 = (1, 5)."""
 
     def __init__(self) -> None:
         super().__init__()
@@ -93,8 +94,10 @@ def test_dbc_bisim_target_is_stop_gradient(swap_pairs):
     objective = _objective(dynamics_coef=0.0, reward_coef=0.0)
     total, _ = objective(_batch(z))
     total.backward()
-    assert objective.dynamics_head.mu.grad is None or torch.count_nonzero(objective.dynamics_head.mu.grad) == 0
-    # total = 0.5 * mean_i (d_i - 1.5)^2 with d_i = ||z_i - z_j(i)||_1 = 3: dtotal/dd_i = 0.5 * (3 - 1.5) = 0.75;
+    mu_grad = objective.dynamics_head.mu.grad
+    assert mu_grad is None or torch.count_nonzero(mu_grad) == 0
+    # total = 0.5 * mean_i (d_i - 1.5)^2 with d_i = ||z_i - z_j(i)||_1 = 3:
+    # dtotal/dd_i = 0.5 * (3 - 1.5) = 0.75;
     # dd_0/dz_0 = dd_1/dz_0 = sign(z_0 - z_1) = (+1, -1), and the opposite for z_1 -> z_0.grad = (1.5, -1.5)
     torch.testing.assert_close(z.grad, torch.tensor([[1.5, -1.5], [-1.5, 1.5]]))
 
@@ -103,7 +106,8 @@ def test_dbc_trains_encoder_dynamics_and_decoder():
     torch.manual_seed(0)
     objective = DBCObjective(4, 2, hidden=8)
     z = torch.randn(6, 4, requires_grad=True)
-    batch = MetricBatch(z, torch.randn(6, 4), None, torch.randn(6, 2), torch.randn(6, 1), torch.zeros(6, 1), 0.99)
+    rewards, dones = torch.randn(6, 1), torch.zeros(6, 1)
+    batch = MetricBatch(z, torch.randn(6, 4), None, torch.randn(6, 2), rewards, dones, 0.99)
     total, logs = objective(batch)
     total.backward()
     assert set(logs) == {"bisim_loss", "dynamics_loss", "reward_loss", "embedding_distance"}

@@ -13,7 +13,9 @@ from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MetricSAC, MICoSAC, PixelSAC
 from sb3_rap.objectives.dbc import DBCObjective
 from sb3_rap.objectives.mico import MICoObjective
 
-from peers_helpers import ALGOS, PEERS, make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs  # noqa: F401
+from peers_helpers import (  # noqa: F401  (one_torch_thread: autouse fixture)
+    ALGOS, PEERS, make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs,
+)
 
 # The only methods a peer may define: its objective factory, its augmentation, its constructor.
 ALLOWED_METHODS = {"__init__", "_make_objective", "_augment"}
@@ -21,7 +23,9 @@ ALLOWED_METHODS = {"__init__", "_make_objective", "_augment"}
 # Each peer's constructor options beyond MetricSAC's, with a non-default value for each.
 OPTIONS = {
     MICoSAC: dict(mico_weight=0.3, beta=0.2),
-    DBCSAC: dict(bisim_coef=0.4, dynamics_coef=0.1, reward_coef=0.2, dynamics_sigma_bounds=(1e-3, 5.0), head_hidden=24),
+    DBCSAC: dict(
+        bisim_coef=0.4, dynamics_coef=0.1, reward_coef=0.2, dynamics_sigma_bounds=(1e-3, 5.0), head_hidden=24
+    ),
     DrQSAC: dict(image_pad=2, n_augmentations=3),
     PixelSAC: dict(),
 }
@@ -45,7 +49,8 @@ def _signature_options(cls: type) -> set[str]:
 @pytest.mark.parametrize("algo", PEERS)
 def test_peer_defines_only_its_objective_or_augmentation(algo):
     assert algo.__bases__ == (MetricSAC,)
-    methods = {name for name, value in vars(algo).items() if callable(value) or isinstance(value, (property, staticmethod, classmethod))}
+    descriptors = (property, staticmethod, classmethod)
+    methods = {name for name, v in vars(algo).items() if callable(v) or isinstance(v, descriptors)}
     assert methods <= ALLOWED_METHODS, methods - ALLOWED_METHODS
     assert algo.train is MetricSAC.train and algo._gradient_step is MetricSAC._gradient_step
 
@@ -65,7 +70,8 @@ def test_options_reach_the_objective_and_the_augmentation():
     assert (mico.objective.mico_weight, mico.objective.beta) == (0.3, 0.2)
     dbc = DBCSAC("CnnPolicy", env, **{**tiny_kwargs(DBCSAC), **OPTIONS[DBCSAC]})
     assert isinstance(dbc.objective, DBCObjective)
-    assert (dbc.objective.bisim_coef, dbc.objective.dynamics_coef, dbc.objective.reward_coef) == (0.4, 0.1, 0.2)
+    objective = dbc.objective
+    assert (objective.bisim_coef, objective.dynamics_coef, objective.reward_coef) == (0.4, 0.1, 0.2)
     assert (dbc.objective.dynamics_head.sigma_min, dbc.objective.dynamics_head.sigma_max) == (1e-3, 5.0)
     assert dbc.objective.reward_decoder[0].out_features == 24
     drq = DrQSAC("CnnPolicy", env, **OPTIONS[DrQSAC], **tiny_kwargs(DrQSAC))
@@ -124,8 +130,10 @@ def test_save_load_round_trip_and_continue(algo, tmp_path):
         assert getattr(loaded, name) == (list(value) if isinstance(value, tuple) else value), name
     assert type(loaded.objective) is type(model.objective)
     if model.objective is not None:
-        for (key, a), (_, b) in zip(model.objective.state_dict().items(), loaded.objective.state_dict().items()):
-            assert torch.equal(a, b), key
+        saved, restored = model.objective.state_dict(), loaded.objective.state_dict()
+        assert saved.keys() == restored.keys()
+        for key in saved:
+            assert torch.equal(saved[key], restored[key]), key
     for a, b in zip(model.policy.encoder_target.parameters(), loaded.policy.encoder_target.parameters()):
         assert torch.equal(a, b)
 

@@ -56,7 +56,8 @@ def test_random_shift_draws_one_offset_per_sample_shared_by_channels():
     # identical inputs, different offsets: 25 possible offsets, 64 samples
     assert len({tuple(img.flatten().tolist()) for img in out[:, 0]}) > 10
     # each output is the crop at one of the allowed offsets
-    allowed = {tuple(shift(images[:1], torch.tensor([[dy, dx]]), 2)[0, 0].flatten().tolist()) for dy in range(5) for dx in range(5)}
+    offsets = [torch.tensor([[dy, dx]]) for dy in range(5) for dx in range(5)]
+    allowed = {tuple(shift(images[:1], o, 2)[0, 0].flatten().tolist()) for o in offsets}
     assert all(tuple(img.flatten().tolist()) in allowed for img in out[:, 0])
 
 

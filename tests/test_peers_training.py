@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from peers_helpers import ALGOS, make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs  # noqa: F401
+from peers_helpers import (  # noqa: F401  (one_torch_thread: autouse fixture)
+    ALGOS, make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs,
+)
 
 
 def _snapshot(model) -> dict[str, list[torch.Tensor]]:
@@ -27,7 +29,8 @@ def _train_and_check(model, steps: int) -> None:
     before = _snapshot(model)
     model.learn(steps)
     model.train(gradient_steps=5, batch_size=model.batch_size)  # fresh logs of the trained model
-    losses = {k: v for k, v in model.logger.name_to_value.items() if k.startswith("train/") and k.endswith("loss")}
+    logged = model.logger.name_to_value
+    losses = {k: v for k, v in logged.items() if k.startswith("train/") and k.endswith("loss")}
     assert "train/critic_loss" in losses and "train/actor_loss" in losses
     for key, value in losses.items():
         assert np.isfinite(value), key

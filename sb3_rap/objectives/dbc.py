@@ -68,7 +68,9 @@ class DBCObjective(AuxiliaryObjective):
         target = (r - r[j]).abs() + batch.gamma * gaussian_w2(mu, sigma, mu[j], sigma[j])
         bisim_loss = (z_dist - target).pow(2).mean()
 
-        total = self.bisim_coef * bisim_loss + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
+        total = (
+            self.bisim_coef * bisim_loss + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
+        )
         logs = {
             "bisim_loss": bisim_loss.detach(),
             "dynamics_loss": dynamics_loss.detach(),

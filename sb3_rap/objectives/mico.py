@@ -38,7 +38,8 @@ class MICoObjective(AuxiliaryObjective):
         r = batch.rewards.float().reshape(-1)
         z_next = batch.z_next.detach()
         # RAP paper Eq. 7: target |r_i - r_j| + gamma * U(phi_bar(s'_i), phi_bar(s'_j)), stop-gradient
-        target = (r[:, None] - r[None]).abs() + batch.gamma * mico_distance(z_next[:, None], z_next[None], self.beta)
+        next_distance = mico_distance(z_next[:, None], z_next[None], self.beta)
+        target = (r[:, None] - r[None]).abs() + batch.gamma * next_distance
         loss = F.smooth_l1_loss(online, target.detach())
         logs = {"mico_loss": loss.detach(), "embedding_distance": online.detach().mean()}
         return self.mico_weight * loss, logs
