@@ -6,7 +6,7 @@ dynamics heads, no RL) on a chain MDP, N seeds, and prints the Spearman correlat
 embedding distance with exact RAP over distinct state pairs.
 
     python examples/exact_metrics.py                       # figure: results/exact_metrics.png
-    python examples/exact_metrics.py --out my.png --learned-seeds 4
+    python examples/exact_metrics.py --out my.png --learned-seeds 4 [--angle-weight 1e-5]
 """
 from __future__ import annotations
 
@@ -36,10 +36,11 @@ from sb3_rap.nn.distances import rap_distance  # noqa: E402
 
 
 def bound_report(name: str, d: np.ndarray, gap: np.ndarray) -> str:
-    """One line: how the value bound |V_i - V_j| <= d(i, j) fares over all pairs."""
-    slack = d - gap
+    """One line: how the value bound |V_i - V_j| <= d(i, j) fares over the distinct pairs i < j."""
+    i, j = np.triu_indices(len(d), k=1)
+    slack = d[i, j] - gap[i, j]
     return (
-        f"{name:>14}: |V_i - V_j| <= d on {np.mean(slack >= -1e-7):6.1%} of pairs "
+        f"{name:>15}: |V_i - V_j| <= d on {np.mean(slack >= -1e-7):6.1%} of pairs i < j "
         f"(min slack {slack.min():+.2e}), self-distance mean {np.diag(d).mean():.3f}"
     )
 
@@ -62,12 +63,13 @@ def plot(matrices: dict[str, np.ndarray], size: int, path: Path) -> None:
     plt.close(fig)
 
 
-def learned_vs_exact(seeds: int, steps: int) -> None:
+def learned_vs_exact(seeds: int, steps: int, k: float, reward_scale: float) -> None:
     torch.set_num_threads(1)  # tiny networks: one thread is fastest
-    mdp = chain_world(n_states=10, gamma=0.5, p_right=0.7, reward_scale=20.0, reward_std=2.0)
+    # rewards up to 20 put the exact distances (~15) at the LayerNorm embedding's initial 2n = 16
+    mdp = chain_world(n_states=10, gamma=0.5, p_right=0.7, reward_scale=reward_scale, reward_std=reward_scale / 10)
     obs = np.eye(mdp.n_states, dtype=np.float32)
-    k = 10.0
-    print(f"\nRAP loss alone on a 10-state chain (gamma 0.5, k={k}, {steps} steps), learned vs exact RAP:")
+    print(f"\nRAP loss alone on a 10-state chain (gamma 0.5, rewards up to {reward_scale:g}, k={k:g}, "
+          f"{steps} steps), learned vs exact RAP:")
     for seed in range(seeds):
         encoder = train_rap_encoder(mdp, obs, steps=steps, angle_weight=k, seed=seed)
         result = compare_to_exact(encoder, obs, mdp, distance=partial(rap_distance, k=k))
@@ -82,6 +84,8 @@ def main() -> None:
     parser.add_argument("--tol", type=float, default=1e-6, help="sup-norm accuracy of each metric")
     parser.add_argument("--learned-seeds", type=int, default=0, help="seeds of the learned-vs-exact run (0: skip)")
     parser.add_argument("--learned-steps", type=int, default=2000, help="gradient steps per seed")
+    parser.add_argument("--angle-weight", type=float, default=10.0, help="k of Def. 5.4 (paper: 1e-5)")
+    parser.add_argument("--reward-scale", type=float, default=20.0, help="chain reward of the last state")
     args = parser.parse_args()
 
     mdp = grid_world(size=args.size, gamma=args.gamma)
@@ -104,7 +108,7 @@ def main() -> None:
     for name, solve in solvers.items():
         result = solve(mdp, tol=args.tol)
         d[name] = result.distance
-        print(f"{name:>14}: {result.iterations} iterations, residual {result.residual:.1e}, "
+        print(f"{name:>15}: {result.iterations} iterations, residual {result.residual:.1e}, "
               f"error bound {result.error_bound:.1e}")
     print("\nValue bounds (Theorems 3.2, 3.4, 4.3, 5.3):")
     for name in solvers:
@@ -124,7 +128,7 @@ def main() -> None:
     plot({titles[name]: d[name] for name in solvers}, args.size, args.out)
     print(f"\nfigure: {args.out}")
     if args.learned_seeds:
-        learned_vs_exact(args.learned_seeds, args.learned_steps)
+        learned_vs_exact(args.learned_seeds, args.learned_steps, args.angle_weight, args.reward_scale)
 
 
 if __name__ == "__main__":

@@ -65,7 +65,8 @@ def test_compare_to_exact_errors():
 def test_rap_loss_alone_learns_the_exact_rap_ranking(one_thread):
     # Chain of 10 one-hot states, policy right w.p. 0.7, rewards up to 20 (so exact distances,
     # ~15 on average, match the LayerNorm embedding's initial ||x||^2 + ||y||^2 = 2n = 16) with
-    # noise std 2 in both the samples and the oracle. Reached: 0.95-0.97 over seeds 0-3.
+    # noise std 2 in both the samples and the oracle. Reached: 0.960-0.964 over seeds 0-3
+    # (docs/metrics.md).
     mdp = chain_world(n_states=10, gamma=0.5, p_right=0.7, reward_scale=20.0, reward_std=2.0)
     obs = np.eye(mdp.n_states, dtype=np.float32)
     untrained = compare_to_exact(train_rap_encoder(mdp, obs, steps=0), obs, mdp, distance=partial(rap_distance, k=10.0))
