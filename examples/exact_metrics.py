@@ -36,7 +36,12 @@ from sb3_rap.nn.distances import rap_distance  # noqa: E402
 
 
 def bound_report(name: str, d: np.ndarray, gap: np.ndarray) -> str:
-    """One line: how the value bound |V_i - V_j| <= d(i, j) fares over the distinct pairs i < j."""
+    """One line: how the value bound |V_i - V_j| <= d(i, j) fares over the distinct pairs i < j.
+
+    :param name: metric name
+    :param d: its distance matrix
+    :param gap: the matrix of |V_i - V_j|
+    """
     i, j = np.triu_indices(len(d), k=1)
     slack = d[i, j] - gap[i, j]
     return (
@@ -46,6 +51,12 @@ def bound_report(name: str, d: np.ndarray, gap: np.ndarray) -> str:
 
 
 def plot(matrices: dict[str, np.ndarray], size: int, path: Path) -> None:
+    """Save the distance matrices side by side on one colour scale.
+
+    :param matrices: panel title -> (S, S) distance matrix
+    :param size: grid side (for the axis labels)
+    :param path: PNG to write
+    """
     fig, axes = plt.subplots(1, len(matrices), figsize=(4.6 * len(matrices), 4.6), constrained_layout=True)
     vmax = max(d.max() for d in matrices.values())  # one colour scale: the panels compare directly
     for ax, (title, d) in zip(axes, matrices.items()):
@@ -64,25 +75,35 @@ def plot(matrices: dict[str, np.ndarray], size: int, path: Path) -> None:
 
 
 def learned_vs_exact(seeds: int, steps: int, k: float, reward_scale: float) -> None:
+    """Train the RAP loss alone on a chain MDP for each seed and print Spearman vs exact RAP.
+
+    :param seeds: number of seeds (0, 1, ...)
+    :param steps: gradient steps per seed
+    :param k: angle weight of the embedding distance (Def. 5.4)
+    :param reward_scale: reward of landing on the chain's last state (noise std: a tenth of it)
+    """
     torch.set_num_threads(1)  # tiny networks: one thread is fastest
     # rewards up to 20 put the exact distances (~15) at the LayerNorm embedding's initial 2n = 16
-    mdp = chain_world(n_states=10, gamma=0.5, p_right=0.7, reward_scale=reward_scale, reward_std=reward_scale / 10)
+    mdp = chain_world(10, gamma=0.5, p_right=0.7, reward_scale=reward_scale, reward_std=reward_scale / 10)
     obs = np.eye(mdp.n_states, dtype=np.float32)
     print(f"\nRAP loss alone on a 10-state chain (gamma 0.5, rewards up to {reward_scale:g}, k={k:g}, "
           f"{steps} steps), learned vs exact RAP:")
     for seed in range(seeds):
         encoder = train_rap_encoder(mdp, obs, steps=steps, angle_weight=k, seed=seed)
         result = compare_to_exact(encoder, obs, mdp, distance=partial(rap_distance, k=k))
-        print(f"  seed {seed}: Spearman {result.spearman:.3f}, value-bound violations {result.violation_rate:.1%}")
+        print(f"  seed {seed}: Spearman {result.spearman:.3f}, "
+              f"value-bound violations {result.violation_rate:.1%}")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", type=Path, default=Path("results") / "exact_metrics.png", help="PNG path")
     parser.add_argument("--size", type=int, default=5, help="grid side")
     parser.add_argument("--gamma", type=float, default=0.9, help="discount")
     parser.add_argument("--tol", type=float, default=1e-6, help="sup-norm accuracy of each metric")
-    parser.add_argument("--learned-seeds", type=int, default=0, help="seeds of the learned-vs-exact run (0: skip)")
+    parser.add_argument("--learned-seeds", type=int, default=0, help="seeds of the learned run (0: skip)")
     parser.add_argument("--learned-steps", type=int, default=2000, help="gradient steps per seed")
     parser.add_argument("--angle-weight", type=float, default=10.0, help="k of Def. 5.4 (paper: 1e-5)")
     parser.add_argument("--reward-scale", type=float, default=20.0, help="chain reward of the last state")
@@ -104,7 +125,8 @@ def main() -> None:
         "RAP": "RAP (Eq. 9)\n= MICo here (deterministic P)",
     }
     d = {}
-    print(f"{args.size}x{args.size} grid world, gamma {args.gamma}, policy (up, down, left, right) = {tuple(mdp.pi[0])}")
+    print(f"{args.size}x{args.size} grid world, gamma {args.gamma}, "
+          f"policy (up, down, left, right) = {tuple(mdp.pi[0])}")
     for name, solve in solvers.items():
         result = solve(mdp, tol=args.tol)
         d[name] = result.distance
@@ -113,7 +135,8 @@ def main() -> None:
     print("\nValue bounds (Theorems 3.2, 3.4, 4.3, 5.3):")
     for name in solvers:
         print(bound_report(name, d[name], gap))
-    print(f"\nd_MICo <= d_shift-MICo everywhere (Thm 4.3): {bool((d['MICo'] <= d['shift-MICo'] + 1e-7).all())}")
+    looser = bool((d["MICo"] <= d["shift-MICo"] + 1e-7).all())
+    print(f"\nd_MICo <= d_shift-MICo everywhere (Thm 4.3): {looser}")
     print(f"RAP == MICo (deterministic transitions): {np.allclose(d['RAP'], d['MICo'], atol=1e-5)}")
     mirror = np.array([col * args.size + row for row in range(args.size) for col in range(args.size)])
     pairs = np.arange(mdp.n_states), mirror
@@ -123,7 +146,8 @@ def main() -> None:
     self_gap = np.diag(expected_abs_reward_gap(mdp))
     varies = np.ptp(mdp.R, axis=1) > 0
     print(f"Lemma 4.4: E|r_s - r_s'| > 0 at all {varies.sum()} states whose reward depends on the action: "
-          f"{bool((self_gap[varies] > 0).all())}; = 0 at the {(~varies).sum()} others: {bool((self_gap[~varies] == 0).all())}")
+          f"{bool((self_gap[varies] > 0).all())}; = 0 at the {(~varies).sum()} others: "
+          f"{bool((self_gap[~varies] == 0).all())}")
 
     plot({titles[name]: d[name] for name in solvers}, args.size, args.out)
     print(f"\nfigure: {args.out}")

@@ -69,7 +69,8 @@ def test_rap_loss_alone_learns_the_exact_rap_ranking(one_thread):
     # (docs/metrics.md).
     mdp = chain_world(n_states=10, gamma=0.5, p_right=0.7, reward_scale=20.0, reward_std=2.0)
     obs = np.eye(mdp.n_states, dtype=np.float32)
-    untrained = compare_to_exact(train_rap_encoder(mdp, obs, steps=0), obs, mdp, distance=partial(rap_distance, k=10.0))
+    distance = partial(rap_distance, k=10.0)
+    untrained = compare_to_exact(train_rap_encoder(mdp, obs, steps=0), obs, mdp, distance=distance)
     encoder = train_rap_encoder(mdp, obs, steps=2000, angle_weight=10.0, seed=0)
-    result = compare_to_exact(encoder, obs, mdp, distance=partial(rap_distance, k=10.0))
+    result = compare_to_exact(encoder, obs, mdp, distance=distance)
     assert result.spearman > 0.9 > untrained.spearman

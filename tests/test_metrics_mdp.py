@@ -19,7 +19,12 @@ def test_value_hand_computed():
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n_states=st.integers(1, 6), n_actions=st.integers(1, 4), gamma=st.floats(0, 0.99))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n_states=st.integers(1, 6),
+    n_actions=st.integers(1, 4),
+    gamma=st.floats(0, 0.99),
+)
 def test_value_solves_bellman_equation(seed, n_states, n_actions, gamma):
     mdp = random_mdp(np.random.default_rng(seed), n_states, n_actions, gamma)
     v = mdp.value()
@@ -28,7 +33,8 @@ def test_value_solves_bellman_equation(seed, n_states, n_actions, gamma):
 
 def test_reward_variance_is_total_variance():
     # one state, rewards 0 / 2 with noise variances 1 / 3: Var_a(R) + E_a[var] = 1 + 2
-    mdp = FiniteMDP(np.ones((1, 2, 1)), np.array([[0.0, 2.0]]), np.array([[0.5, 0.5]]), 0.9, reward_var=np.array([[1.0, 3.0]]))
+    R, pi, var = np.array([[0.0, 2.0]]), np.array([[0.5, 0.5]]), np.array([[1.0, 3.0]])
+    mdp = FiniteMDP(np.ones((1, 2, 1)), R, pi, 0.9, reward_var=var)
     np.testing.assert_allclose(mdp.reward_variance(), [3.0])
 
 
@@ -41,7 +47,8 @@ def test_sample_matches_the_model():
     # frequencies within ~5 standard errors of the model's probabilities
     np.testing.assert_allclose(np.mean(t.states == s), 1 / 3, atol=5 * np.sqrt(1 / 3 * 2 / 3 / n))
     np.testing.assert_allclose(np.mean(t.actions[t.states == s] == a), mdp.pi[s, a], atol=0.01)
-    np.testing.assert_allclose(np.bincount(t.next_states[sa], minlength=3) / sa.sum(), mdp.P[s, a], atol=0.015)
+    next_freq = np.bincount(t.next_states[sa], minlength=3) / sa.sum()
+    np.testing.assert_allclose(next_freq, mdp.P[s, a], atol=0.015)
     np.testing.assert_allclose(t.rewards[sa].mean(), mdp.R[s, a], atol=0.015)
     np.testing.assert_allclose(t.rewards[sa].var(), 0.25, atol=0.015)
 
@@ -59,7 +66,10 @@ PI_OK = np.ones((2, 1))
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(P=np.array([[[0.7, 0.7]], [[0.5, 0.5]]])), r"P\[s, a, :\] must sum to 1 .* index \(0, 0\) it sums to 1.4.*Normalise"),
+        (
+            dict(P=np.array([[[0.7, 0.7]], [[0.5, 0.5]]])),
+            r"P\[s, a, :\] must sum to 1 .* index \(0, 0\) it sums to 1.4.*Normalise",
+        ),
         (dict(P=np.array([[[1.5, -0.5]], [[0.5, 0.5]]])), r"negative probability at index \(0, 0\)"),
         (dict(gamma=1.0), r"gamma must lie in \[0, 1\)"),
         (dict(gamma=-0.1), r"gamma must lie in \[0, 1\)"),

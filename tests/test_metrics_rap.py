@@ -26,7 +26,8 @@ def line_mdp(gamma=0.5):
     """States at positions 0, 1, 2 with one action: the ends are absorbing, the middle jumps to
     either end with probability 1/2 (so E[s'] = position 1, itself). Reward 1 only at state 2."""
     P = np.array([[[1.0, 0, 0]], [[0.5, 0, 0.5]], [[0, 0, 1.0]]])
-    return FiniteMDP(P, np.array([[0.0], [0.0], [1.0]]), np.ones((3, 1)), gamma, features=np.arange(3.0)[:, None])
+    R = np.array([[0.0], [0.0], [1.0]])
+    return FiniteMDP(P, R, np.ones((3, 1)), gamma, features=np.arange(3.0)[:, None])
 
 
 @settings(max_examples=50, deadline=None)

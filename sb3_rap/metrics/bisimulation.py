@@ -19,7 +19,8 @@ def wasserstein1(p: np.ndarray, q: np.ndarray, cost: np.ndarray) -> float:
     i, j = np.flatnonzero(p > 0), np.flatnonzero(q > 0)
     a, b = p[i] / p[i].sum(), q[j] / q[j].sum()
     # marginals are normalised here and the duals unused: skip POT's checks of them (4x faster)
-    return float(ot.emd2(a, b, np.ascontiguousarray(cost[np.ix_(i, j)]), check_marginals=False, center_dual=False))
+    sub_cost = np.ascontiguousarray(cost[np.ix_(i, j)])
+    return float(ot.emd2(a, b, sub_cost, check_marginals=False, center_dual=False))
 
 
 def bisimulation_operator(mdp: FiniteMDP) -> Operator:

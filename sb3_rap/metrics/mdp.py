@@ -58,7 +58,8 @@ class FiniteMDP:
         for name, arr in (("R", self.R), ("pi", self.pi)):
             if arr.shape != (n_states, n_actions):
                 raise ValueError(
-                    f"{name} must have shape (S, A) = {(n_states, n_actions)} to match P {self.P.shape}, got {arr.shape}"
+                    f"{name} must have shape (S, A) = {(n_states, n_actions)} to match P {self.P.shape}, "
+                    f"got {arr.shape}"
                 )
         _check_distributions("P[s, a, :]", self.P.reshape(-1, n_states), (n_states, n_actions))
         _check_distributions("pi[s, :]", self.pi, (n_states,))
@@ -70,10 +71,14 @@ class FiniteMDP:
         else:
             self.reward_var = _finite_array("reward_var", reward_var, ndim=2)
             if self.reward_var.shape != self.R.shape:
-                raise ValueError(f"reward_var must have the shape of R {self.R.shape}, got {self.reward_var.shape}")
+                raise ValueError(
+                    f"reward_var must have the shape of R {self.R.shape}, got {self.reward_var.shape}"
+                )
             if (self.reward_var < 0).any():
                 s, a = np.argwhere(self.reward_var < 0)[0]
-                raise ValueError(f"reward_var must be >= 0 (a variance); reward_var[{s}, {a}] = {self.reward_var[s, a]}")
+                raise ValueError(
+                    f"reward_var must be >= 0 (a variance); reward_var[{s}, {a}] = {self.reward_var[s, a]}"
+                )
         self.features = None if features is None else _check_features(features, n_states)
 
     @property

@@ -71,7 +71,9 @@ def rap_operator(mdp: FiniteMDP, atol: float = 1e-6) -> Operator:
     return operator
 
 
-def rap_metric(mdp: FiniteMDP, tol: float = 1e-8, max_iter: int = 100_000, atol: float = 1e-6) -> FixedPointResult:
+def rap_metric(
+    mdp: FiniteMDP, tol: float = 1e-8, max_iter: int = 100_000, atol: float = 1e-6
+) -> FixedPointResult:
     """The RAP distance d_G^pi, fixed point of Eq. 9 (Theorem 5.2), iterated from zero.
 
     With deterministic transitions it equals MICo (both then average d over the same next-state
