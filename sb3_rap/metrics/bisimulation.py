@@ -18,8 +18,9 @@ def wasserstein1(p: np.ndarray, q: np.ndarray, cost: np.ndarray) -> float:
     """
     i, j = np.flatnonzero(p > 0), np.flatnonzero(q > 0)
     a, b = p[i] / p[i].sum(), q[j] / q[j].sum()
-    # marginals are normalised here and the duals unused: skip POT's checks of them (4x faster)
     sub_cost = np.ascontiguousarray(cost[np.ix_(i, j)])
+    # W1 of Eq. 1: min over couplings of p and q of E cost(x, y). The marginals are normalised
+    # here and the duals unused, so POT's checks of them are skipped (4x faster).
     return float(ot.emd2(a, b, sub_cost, check_marginals=False, center_dual=False))
 
 

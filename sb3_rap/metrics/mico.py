@@ -23,6 +23,7 @@ def expected_abs_reward_gap(mdp: FiniteMDP) -> np.ndarray:
     safe_v = np.where(v > 0, v, 1.0)
     folded = np.sqrt(2 * safe_v / np.pi) * np.exp(-(m**2) / (2 * safe_v)) + m * erf(m / np.sqrt(2 * safe_v))
     gap = np.where(v > 0, folded, np.abs(m))
+    # Def. 4.1's reward term E_{a_i, a_j ~ pi} |r_i - r_j|
     return np.einsum("ia,jb,iajb->ij", mdp.pi, mdp.pi, gap)
 
 
