@@ -1,10 +1,21 @@
-"""Command line: ``python -m sb3_rap.cli demo`` (also installed as ``sb3-rap``)."""
+"""Command line (installed as ``sb3-rap``; also ``python -m sb3_rap.cli``):
+
+- ``demo``: train RAPSAC on a distracted DMC task for a short budget and evaluate it;
+- ``run``: methods x tasks x seeds (x sweep values) into a results folder, locally or on Ray;
+- ``report``: tables (Table 1 layout, IQM with bootstrap intervals) and learning curves of a results folder;
+- ``tsne``: t-SNE of the latent space of runs of a results folder (paper App. E);
+- ``check-config``: check zoo_configs files.
+
+See docs/experiments.md.
+"""
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 from pathlib import Path
+from typing import Callable
 
 DEMO_ENV = "DMC-cartpole-swingup-natural-v0"
 
@@ -57,8 +68,114 @@ def demo(args: argparse.Namespace) -> dict:
     return result
 
 
+GRID_FILE = "grid.yaml"  # the run command's arguments, for `run --out X --resume`
+GRID_ARGS = ("methods", "tasks", "seeds", "timesteps", "conf_dir", "overrides", "set", "sweep")
+
+
+def _errors_as_messages(command: Callable[[argparse.Namespace], object]) -> Callable[[argparse.Namespace], object]:
+    """Bad input (a config error, a missing file, a bad value) ends the command with its message, exit 2."""
+
+    @functools.wraps(command)
+    def wrapped(args: argparse.Namespace) -> object:
+        try:
+            return command(args)
+        except (ValueError, FileNotFoundError) as exc:
+            raise SystemExit(f"sb3-rap {args.command}: error: {exc}") from exc
+
+    return wrapped
+
+
+def _split(text: str | None) -> list[str]:
+    return [item.strip() for item in (text or "").split(",") if item.strip()]
+
+
+def _grid_args(args: argparse.Namespace) -> dict:
+    """The grid of a run command; with ``--resume`` and no ``--methods``, the one saved in the folder."""
+    from sb3_rap.experiments.config import read_yaml
+
+    path = Path(args.out) / GRID_FILE
+    if args.resume and args.methods is None:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: nothing to resume; give --methods, --tasks and --seeds")
+        return read_yaml(path)
+    missing = [f"--{name}" for name in ("methods", "tasks") if getattr(args, name) is None]
+    if missing:
+        raise ValueError(f"give {' and '.join(missing)} (comma-separated), e.g. --methods rapsac,pixelsac")
+    try:
+        seeds = [int(seed) for seed in _split(args.seeds)]
+    except ValueError:
+        raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    return {"methods": _split(args.methods), "tasks": _split(args.tasks), "seeds": seeds, "timesteps": args.timesteps,
+            "conf_dir": args.conf_dir, "overrides": args.overrides, "set": args.set, "sweep": args.sweep}
+
+
+@_errors_as_messages
+def run(args: argparse.Namespace) -> list[dict]:
+    """Expand and check the grid, save it, run it, print the index; exit 1 if a run failed."""
+    import yaml
+
+    from sb3_rap.experiments.config import merge, parse_assignments, read_yaml
+    from sb3_rap.experiments.runner import run_grid
+    from sb3_rap.experiments.spec import RunOptions, expand_grid
+
+    grid = _grid_args(args)
+    overrides = read_yaml(grid["overrides"]) if grid["overrides"] else {}
+    if not isinstance(overrides, dict):
+        raise ValueError(f"{grid['overrides']}: expected a mapping of hyperparameters to override")
+    overrides = merge(overrides, parse_assignments(grid["set"]))
+    sources = " / ".join(filter(None, [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]))
+    specs = expand_grid(grid["methods"], grid["tasks"], grid["seeds"], grid["conf_dir"], overrides, grid["sweep"],
+                        grid["timesteps"], overrides_where=sources or "--timesteps")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / GRID_FILE).write_text(yaml.safe_dump(grid, sort_keys=False))
+    options = RunOptions(
+        eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
+        diagnostics_freq=args.diagnostics_freq, device=args.device, threads=args.threads,
+        progress_bar=args.progress_bar, verbose=args.verbose,
+    )
+    print(f"{len(specs)} runs into {out} ({args.backend} backend)")
+    statuses = run_grid(specs, options, out, args.backend, args.workers, args.ray_address, args.cpus_per_run,
+                        args.resume)
+    failed = [s for s in statuses if s["status"] != "done"]
+    print(f"{len(statuses) - len(failed)} of {len(statuses)} runs done; index: {out / 'index.csv'}")
+    if failed:
+        raise SystemExit(f"{len(failed)} run(s) failed: see {out / 'index.csv'} and each run's error.txt")
+    return statuses
+
+
+@_errors_as_messages
+def report(args: argparse.Namespace) -> dict:
+    """Write and print the report of a results folder."""
+    from sb3_rap.experiments.report import write_report
+
+    paths = write_report(args.out, reps=args.reps, seed=args.seed)
+    print(paths["table.md"].read_text())
+    print("\n".join(f"wrote {path}" for path in paths.values()))
+    return paths
+
+
+@_errors_as_messages
+def tsne(args: argparse.Namespace) -> Path:
+    """Write the t-SNE figure of runs of a results folder."""
+    from sb3_rap.experiments.tsne import tsne_from_results
+
+    path = tsne_from_results(args.out, args.task, _split(args.methods), args.seed, args.episodes, args.model, args.png)
+    print(f"wrote {path}")
+    return path
+
+
+@_errors_as_messages
+def check_config(args: argparse.Namespace) -> None:
+    """Check every section of each config file."""
+    from sb3_rap.experiments.config import check_file
+
+    for path in args.files:
+        print(f"{path}: {len(check_file(path))} sections ok")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sb3-rap", description=__doc__)
+    parser = argparse.ArgumentParser(prog="sb3-rap", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("demo", help="train RAPSAC on a distracted DMC task (short budget) and evaluate it")
     p.add_argument("--env", default=DEMO_ENV)
@@ -71,6 +188,56 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bf16 autocast for the updates (default on; --no-bf16 for the fp32 reference)")
     p.add_argument("--out", default="results/demo")
     p.set_defaults(func=demo)
+
+    p = sub.add_parser("run", help="train methods x tasks x seeds into a results folder")
+    p.add_argument("--methods", help="comma-separated algorithms: rapsac,pixelsac,micosac,dbcsac,drqsac")
+    p.add_argument("--tasks", help="comma-separated env ids, e.g. DMC-cartpole-swingup-natural-v0")
+    p.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
+    p.add_argument("--timesteps", type=int, help="agent steps per run (default: the config's n_timesteps)")
+    p.add_argument("--out", required=True, help="results folder")
+    p.add_argument("--conf-dir", help="folder of <algo>.yml configs (default: the project's zoo_configs/)")
+    p.add_argument("--overrides", help="YAML file of hyperparameters that replace the configs' in every run")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="replace a hyperparameter in every run (dotted keys, YAML values), e.g. "
+                        "env_kwargs.image_size=32; repeatable")
+    p.add_argument("--sweep", action="append", default=[], metavar="KEY=[V1,V2]",
+                   help="run every value (a YAML list) as its own method, labelled algo+KEY=V; repeatable (product)")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="agent steps between evaluations (eval split)")
+    p.add_argument("--eval-episodes", type=int, default=10)
+    p.add_argument("--checkpoint-freq", type=int, help="agent steps between checkpoints (default: --eval-freq; 0: none)")
+    p.add_argument("--diagnostics-freq", type=int, help="agent steps between metric diagnostics (default: --eval-freq)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local")
+    p.add_argument("--workers", type=int, default=1, help="local backend: runs at once (processes)")
+    p.add_argument("--ray-address", help="Ray cluster to join, e.g. auto or ray://host:10001 (default: a local one)")
+    p.add_argument("--cpus-per-run", type=float, default=1.0, help="Ray backend: CPUs reserved per run")
+    p.add_argument("--resume", action="store_true",
+                   help="skip done runs, continue the others from their checkpoints (the grid is read from the folder "
+                        "when --methods is not given)")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--threads", type=int, help="torch threads per run")
+    p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument("--verbose", type=int, default=0)
+    p.set_defaults(func=run)
+
+    p = sub.add_parser("report", help="tables and learning curves of a results folder (into <out>/report)")
+    p.add_argument("out", help="results folder")
+    p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the IQM intervals")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    p.set_defaults(func=report)
+
+    p = sub.add_parser("tsne", help="t-SNE of the latent space of runs, coloured by background and by Q")
+    p.add_argument("out", help="results folder")
+    p.add_argument("--task", required=True, help="env id of the runs")
+    p.add_argument("--methods", required=True, help="comma-separated run labels, e.g. rapsac,micosac,dbcsac")
+    p.add_argument("--seed", type=int, default=0, help="the runs' seed")
+    p.add_argument("--episodes", type=int, default=4, help="evaluation-split episodes per model")
+    p.add_argument("--model", choices=["final", "best"], default="final")
+    p.add_argument("--png", help="output file (default <out>/report/tsne_<task>_seed<seed>.png)")
+    p.set_defaults(func=tsne)
+
+    p = sub.add_parser("check-config", help="check zoo_configs/<algo>.yml files (keys and types)")
+    p.add_argument("files", nargs="+")
+    p.set_defaults(func=check_config)
     return parser
 
 

@@ -188,29 +188,45 @@ def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, An
     return merged
 
 
+def assign(mapping: dict[str, Any], dotted_key: str, value: Any) -> None:
+    """Set ``mapping[a][b][c] = value`` for ``dotted_key`` ``"a.b.c"``, making the inner mappings.
+
+    :param mapping: the nested mapping, changed in place
+    :param dotted_key: keys joined by dots
+    :param value: the value
+    """
+    *parents, leaf = dotted_key.split(".")
+    for part in parents:
+        mapping = mapping.setdefault(part, {})
+    mapping[leaf] = value
+
+
+def parse_assignment(item: str, where: str) -> tuple[str, Any]:
+    """:param item: ``key=value``, the value read as YAML (``true``, ``5.0e-4``, ``[1, 2]``)
+    :param where: the option's name, for error messages
+    :return: the (dotted) key and the value
+    :raises ConfigError: for an item without ``=`` or a value that is not YAML"""
+    key, sep, text = item.partition("=")
+    if not sep or not key:
+        raise ConfigError(f"{where} {item!r}: expected key=value, e.g. policy_kwargs.net_arch=[32,32]")
+    try:
+        return key, yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{where} {item!r}: the value is not valid YAML: {exc}") from exc
+
+
 def parse_assignments(items: list[str], where: str = "--set") -> dict[str, Any]:
     """Command-line overrides ``key=value``, with dotted keys for nested mappings
-    (``policy_kwargs.net_arch=[32, 32]``) and values read as YAML (``true``, ``5.0e-4``, ``[1, 2]``).
+    (``policy_kwargs.net_arch=[32, 32]``) and values read as YAML.
 
     :param items: the ``key=value`` strings
     :param where: the option's name, for error messages
     :return: the nested mapping
-    :raises ConfigError: for an item without ``=`` or a value that is not YAML
+    :raises ConfigError: see :func:`parse_assignment`
     """
     result: dict[str, Any] = {}
     for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"{where} {item!r}: expected key=value, e.g. policy_kwargs.net_arch=[32,32]")
-        try:
-            value = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{where} {item!r}: the value is not valid YAML: {exc}") from exc
-        *parents, leaf = key.split(".")
-        node = result
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[leaf] = value
+        assign(result, *parse_assignment(item, where))
     return result
 
 

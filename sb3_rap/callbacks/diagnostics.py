@@ -1,0 +1,114 @@
+"""What the metric methods learned, measured on replay batches: the distance between embeddings, the
+reward head's sigma, the dynamics head's error, and how often the value bound
+``|V(s_i) - V(s_j)| <= d(s_i, s_j)`` (paper Thm 5.3) fails for the critic's values."""
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+from torch import Tensor
+
+from sb3_rap.callbacks.schedule import StepSchedule
+from sb3_rap.nn.distances import mico_distance, rap_distance
+from sb3_rap.objectives.dbc import DBCObjective
+from sb3_rap.objectives.mico import MICoObjective
+from sb3_rap.objectives.rap import RAPObjective
+
+# Each method's learned distance between pair members (i, j), as its loss uses it:
+# arguments are the objective, phi(s), phi_bar(s) and the partner indices j.
+DISTANCES: dict[type, Callable[..., Tensor]] = {
+    RAPObjective: lambda obj, z, z_bar, j: rap_distance(z, z[j], obj.angle_weight),  # Def. 5.4
+    MICoObjective: lambda obj, z, z_bar, j: mico_distance(z, z_bar[j], obj.beta),  # online vs target
+    DBCObjective: lambda obj, z, z_bar, j: (z - z[j]).abs().sum(-1),  # DBC's L1 distance
+}
+
+
+def bound_violation_rate(value_gaps: Tensor, distances: Tensor) -> float:
+    """:param value_gaps: ``|V(s_i) - V(s_j)|`` per pair
+    :param distances: ``d(s_i, s_j)`` per pair
+    :return: the fraction of pairs whose value gap exceeds their distance"""
+    return float((value_gaps > distances).float().mean())
+
+
+def learned_distance(model) -> Callable[..., Tensor]:
+    """:param model: a metric method
+    :return: its entry of :data:`DISTANCES`
+    :raises ValueError: for a model without a RAP, MICo or DBC objective"""
+    objective = getattr(model, "objective", None)
+    if type(objective) not in DISTANCES:
+        raise ValueError(
+            f"metric diagnostics need RAPSAC, MICoSAC or DBCSAC (a learned metric); {type(model).__name__} "
+            f"has objective {type(objective).__name__}"
+        )
+    return DISTANCES[type(objective)]
+
+
+def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Tensor) -> dict[str, float]:
+    """Diagnostics of a metric method on one batch (no gradient).
+
+    ``V(s) = min_k Q_k(phi(s), a) - alpha log pi(a | s)`` with ``a ~ pi(. | s)``, the soft value that
+    the critic's TD target uses; pairs are ``(i, perm(i))`` of a random permutation, as in training.
+
+    :param model: a :class:`~sb3_rap.algos.MetricSAC` whose objective is RAP's, MICo's or DBC's
+    :param observations: batch of observations (as the replay buffer returns them)
+    :param actions: the batch's actions
+    :param next_observations: the batch's next observations
+    :return: ``distance_{mean,std,min,max}``, ``value_gap_mean``, ``bound_violation_rate``, and
+        ``reward_sigma_mean`` / ``dynamics_mse`` where the objective has those heads
+    """
+    distance = learned_distance(model)
+    objective, policy = model.objective, model.policy
+    with th.no_grad():
+        z = policy.extract_features(observations, policy.encoder).float()
+        z_bar = policy.extract_features(observations, policy.encoder_target).float()
+        j = th.randperm(z.shape[0], device=z.device)
+        d = distance(objective, z, z_bar, j).float()
+        pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
+        q = th.min(th.cat(policy.q_values(policy.critic, z, pi_actions), 1), 1)[0]
+        alpha = th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else model.ent_coef_tensor
+        values = q - alpha.reshape(()) * log_prob.reshape(-1)
+        gaps = (values - values[j]).abs()
+        logs = {
+            "distance_mean": float(d.mean()), "distance_std": float(d.std()),
+            "distance_min": float(d.min()), "distance_max": float(d.max()),
+            "value_gap_mean": float(gaps.mean()), "bound_violation_rate": bound_violation_rate(gaps, d),
+        }
+        if hasattr(objective, "reward_head"):
+            logs["reward_sigma_mean"] = float(objective.reward_head(z)[1].mean())
+        if hasattr(objective, "dynamics_head"):
+            z_next = policy.extract_features(next_observations, policy.encoder_target).float()
+            mu_next = objective.dynamics_head(z, actions)[0]
+            logs["dynamics_mse"] = float((mu_next - z_next).pow(2).mean())
+    return logs
+
+
+class MetricDiagnosticsCallback(BaseCallback):
+    """Every ``log_freq`` agent steps (once the replay buffer holds a batch), log :func:`diagnose`
+    of a replay batch as ``diagnostics/<name>``.
+
+    :param log_freq: agent steps between diagnostics
+    :param batch_size: transitions per diagnostic batch (None: the model's batch size)
+    :param verbose: verbosity
+    """
+
+    def __init__(self, log_freq: int, batch_size: Optional[int] = None, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.schedule = StepSchedule(log_freq, "log_freq")
+        self.batch_size = batch_size
+        self.last: dict[str, float] = {}
+
+    def _init_callback(self) -> None:
+        learned_distance(self.model)
+
+    def _on_training_start(self) -> None:
+        self.schedule.start(self.num_timesteps)
+
+    def _on_step(self) -> bool:
+        batch_size = self.batch_size or self.model.batch_size
+        if self.model.replay_buffer.size() >= batch_size and self.schedule.due(self.num_timesteps):
+            data = self.model.replay_buffer.sample(batch_size, env=self.model.get_vec_normalize_env())
+            self.last = diagnose(self.model, data.observations, data.actions, data.next_observations)
+            for key, value in self.last.items():
+                self.logger.record(f"diagnostics/{key}", value)
+        return True

@@ -1,0 +1,162 @@
+"""One run: train with evaluation, diagnostics and checkpoints into its folder; resume a killed one."""
+from __future__ import annotations
+
+import json
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import gymnasium as gym
+import torch
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.monitor import Monitor
+
+import sb3_rap.envs  # noqa: F401  (registers the env ids, also in a fresh worker process)
+from sb3_rap.callbacks import DistractionEvalCallback, MetricDiagnosticsCallback, ResumableCheckpointCallback
+from sb3_rap.callbacks.checkpoint import latest_checkpoint, load_checkpoint
+from sb3_rap.callbacks.diagnostics import DISTANCES
+from sb3_rap.callbacks.files import atomic_write, read_jsonl, write_jsonl
+from sb3_rap.experiments.layout import RunFolder, run_folder
+from sb3_rap.experiments.methods import method_class
+from sb3_rap.experiments.spec import RunOptions, RunSpec
+
+# The evaluation env's seed is the run's seed plus this, so its episodes differ from training's.
+EVAL_SEED_OFFSET = 10_000
+# Section keys that are not the algorithm's keyword arguments.
+NOT_ALGO_KWARGS = ("n_timesteps", "policy", "env_kwargs")
+
+ExtraCallbacks = Callable[[RunSpec], list[BaseCallback]]
+
+
+def spec_record(spec: RunSpec) -> dict[str, Any]:
+    """:return: the identity of a run, as status and index rows carry it"""
+    return {"run_id": spec.run_id, "method": spec.method, "algo": spec.algo, "task": spec.task, "seed": spec.seed,
+            "n_timesteps": int(spec.hyperparams["n_timesteps"])}
+
+
+def record_failure(folder: RunFolder, status: dict[str, Any], exc: BaseException, text: str) -> dict[str, Any]:
+    """Mark a run failed: traceback into ``error.txt``, the error in its status.
+
+    :param folder: the run's folder
+    :param status: the status record so far
+    :param exc: the exception
+    :param text: the traceback text
+    :return: the updated status record (also written)
+    """
+    folder.path.mkdir(parents=True, exist_ok=True)
+    folder.error.write_text(text)
+    status = {**status, "status": "failed", "error": f"{type(exc).__name__}: {exc}".strip()}
+    folder.write_status(status)
+    return status
+
+
+def make_env(spec: RunSpec, split: str) -> gym.Env:
+    """:param spec: the run
+    :param split: ``"train"`` or ``"eval"``
+    :return: the run's env of that split, in SB3's ``Monitor``"""
+    return Monitor(gym.make(spec.task, split=split, **(spec.hyperparams.get("env_kwargs") or {})))
+
+
+def write_config(folder: RunFolder, spec: RunSpec, options: RunOptions) -> None:
+    """:param folder: the run's folder
+    :param spec: the run, written to ``config.yaml`` with ``options``"""
+    data = json.loads(json.dumps({**spec_record(spec), "hyperparams": spec.hyperparams, "options": vars(options)}))
+    atomic_write(folder.config, lambda f: f.write(yaml.safe_dump(data, sort_keys=False).encode()))
+
+
+def read_spec(folder: RunFolder) -> RunSpec:
+    """:param folder: a run's folder
+    :return: the run, from its ``config.yaml``"""
+    config = yaml.safe_load(folder.config.read_text())
+    return RunSpec(config["method"], config["algo"], config["task"], int(config["seed"]), config["hyperparams"])
+
+
+def train_run(
+    spec: RunSpec, options: RunOptions, out: str | Path, resume: bool = False,
+    extra_callbacks: Optional[ExtraCallbacks] = None,
+) -> dict[str, Any]:
+    """Train one run into ``out/runs/<method>/<task>/seed_<seed>``. It never raises for a failing run:
+    the traceback goes to ``error.txt`` and the status says ``failed``.
+
+    With ``resume``, a run already ``done`` is left as it is, and one with a checkpoint continues from
+    it: model, replay buffer and step counter from the checkpoint, evaluations after it dropped (they
+    are repeated), ``learn(..., reset_num_timesteps=False)`` up to the same total. Anything else starts
+    afresh.
+
+    :param spec: the run
+    :param options: what the runs share
+    :param out: the results folder
+    :param resume: continue from the latest checkpoint
+    :param extra_callbacks: more callbacks for the run (picklable for the process-pool and Ray backends)
+    :return: the status record: the run's identity, ``status``, ``agent_steps``, ``final_mean``, ``seconds``,
+        ``resumed_from`` and ``error``
+    """
+    folder = run_folder(out, spec.method, spec.task, spec.seed)
+    previous = folder.read_status()
+    if resume and previous is not None and previous["status"] == "done":
+        return previous
+    start = time.perf_counter()
+    status: dict[str, Any] = {**spec_record(spec), "status": "running", "agent_steps": 0, "final_mean": None,
+                              "seconds": None, "resumed_from": None, "error": None}
+    envs: list[gym.Env] = []
+    try:
+        if options.threads:
+            torch.set_num_threads(options.threads)
+        checkpoint = latest_checkpoint(folder.checkpoints) if resume else None
+        folder.path.mkdir(parents=True, exist_ok=True)
+        if checkpoint is None:
+            for stale in (folder.evaluations, folder.error, folder.best_model, folder.final_model):
+                stale.unlink(missing_ok=True)
+        else:
+            status["resumed_from"] = checkpoint.agent_steps
+            kept = [row for row in read_jsonl(folder.evaluations) if row["agent_steps"] <= checkpoint.agent_steps]
+            write_jsonl(folder.evaluations, kept)
+        write_config(folder, spec, options)
+        folder.write_status(status)
+
+        env, eval_env = make_env(spec, "train"), make_env(spec, "eval")
+        envs += [env, eval_env]
+        eval_env.reset(seed=spec.seed + EVAL_SEED_OFFSET)
+        algo = method_class(spec.algo)
+        if checkpoint is None:
+            kwargs = {k: v for k, v in spec.hyperparams.items() if k not in NOT_ALGO_KWARGS}
+            model = algo(spec.hyperparams.get("policy", "CnnPolicy"), env, seed=spec.seed, device=options.device,
+                         verbose=options.verbose, **kwargs)
+        else:
+            model = load_checkpoint(algo, checkpoint, env, options.device)
+        model.set_logger(configure(str(folder.logs(model.num_timesteps)), ["csv"] + (["stdout"] if options.verbose else [])))
+
+        callbacks = _callbacks(model, spec, options, folder, eval_env)
+        callbacks += extra_callbacks(spec) if extra_callbacks is not None else []
+        total = int(spec.hyperparams["n_timesteps"])
+        model.learn(total - model.num_timesteps, callback=CallbackList(callbacks),
+                    reset_num_timesteps=checkpoint is None, progress_bar=options.progress_bar)
+        atomic_write(folder.final_model, model.save)
+        evaluations = read_jsonl(folder.evaluations)
+        status.update(status="done", agent_steps=int(model.num_timesteps),
+                      final_mean=evaluations[-1]["mean"] if evaluations else None)
+    except Exception as exc:
+        status = record_failure(folder, status, exc, traceback.format_exc())
+    finally:
+        for env in envs:
+            env.close()
+    status["seconds"] = round(time.perf_counter() - start, 1)
+    folder.write_status(status)
+    return status
+
+
+def _callbacks(model, spec: RunSpec, options: RunOptions, folder: RunFolder, eval_env: gym.Env) -> list[BaseCallback]:
+    callbacks: list[BaseCallback] = [DistractionEvalCallback(
+        eval_env, options.eval_freq, options.eval_episodes, folder.evaluations, folder.best_model,
+        verbose=options.verbose,
+    )]
+    checkpoint_freq = options.eval_freq if options.checkpoint_freq is None else options.checkpoint_freq
+    if checkpoint_freq:
+        callbacks.append(ResumableCheckpointCallback(checkpoint_freq, folder.checkpoints, verbose=options.verbose))
+    diagnostics_freq = options.eval_freq if options.diagnostics_freq is None else options.diagnostics_freq
+    if diagnostics_freq and type(getattr(model, "objective", None)) in DISTANCES:
+        callbacks.append(MetricDiagnosticsCallback(diagnostics_freq))
+    return callbacks
