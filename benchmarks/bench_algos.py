@@ -14,45 +14,13 @@ process's CPU time (user + system), the steadier figure on a machine shared with
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
-import gymnasium as gym
-import numpy as np
 import torch
-from stable_baselines3.common.logger import Logger
 
+from common import ImageSpaces, fill, make_transitions, ratio_table, time_rounds
 from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MICoSAC, PixelSAC
 
 ALGOS = [PixelSAC, RAPSAC, MICoSAC, DBCSAC, DrQSAC]
-
-
-class ImageSpaces(gym.Env):
-    """Only the spaces of a pixel task (9x84x84 images, 6-D actions as cheetah-run): the
-    benchmark never steps it, the buffer is filled directly."""
-
-    def __init__(self, image_size: int, action_dim: int) -> None:
-        self.observation_space = gym.spaces.Box(0, 255, (9, image_size, image_size), np.uint8)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (action_dim,), np.float32)
-
-    def reset(self, *, seed=None, options=None):
-        return self.observation_space.sample(), {}
-
-    def step(self, action):
-        return self.observation_space.sample(), 0.0, False, False, {}
-
-
-def build(algo: type, args: argparse.Namespace, transitions: dict[str, np.ndarray]):
-    env = ImageSpaces(args.image_size, args.action_dim)
-    model = algo("CnnPolicy", env, buffer_size=args.buffer, seed=0, device="cpu", mixed_precision=args.bf16)
-    model.set_logger(Logger(folder=None, output_formats=[]))
-    frames, size = transitions["frames"], args.image_size
-    for t in range(args.buffer):  # one stream of stacks of 3 frames: next_obs is obs shifted by one frame
-        obs = frames[t : t + 3].reshape(1, 9, size, size)
-        next_obs = frames[t + 1 : t + 4].reshape(1, 9, size, size)
-        action, reward = transitions["actions"][t : t + 1], transitions["rewards"][t : t + 1]
-        model.replay_buffer.add(obs, next_obs, action, reward, np.zeros(1), [{}])
-    return model
 
 
 def main() -> None:
@@ -72,38 +40,24 @@ def main() -> None:
     if args.threads is not None:
         torch.set_num_threads(args.threads)
 
-    rng = np.random.default_rng(0)
-    transitions = dict(
-        frames=rng.integers(0, 256, (args.buffer + 3, 3, args.image_size, args.image_size), dtype=np.uint8),
-        actions=rng.uniform(-1, 1, (args.buffer, args.action_dim)).astype(np.float32),
-        rewards=rng.uniform(0, 1, args.buffer).astype(np.float32),
-    )
-    models = {algo.__name__: build(algo, args, transitions) for algo in ALGOS}
+    transitions = make_transitions(args.buffer, args.image_size, args.action_dim)
+    env = ImageSpaces(args.image_size, args.action_dim)
+    models = {
+        algo.__name__: fill(algo("CnnPolicy", env, buffer_size=args.buffer, seed=0, device="cpu",
+                                 mixed_precision=args.bf16), transitions)
+        for algo in ALGOS
+    }
     for model in models.values():
         model.train(gradient_steps=args.warmup, batch_size=args.batch_size)
-
-    # wall-clock rate, and the rate in this process's CPU time (robust to other jobs on a shared machine)
-    rates: dict[str, list[float]] = {name: [] for name in models}
-    cpu_rates: dict[str, list[float]] = {name: [] for name in models}
-    names = list(models)
-    for r in range(args.rounds):
-        for name in names[r % len(names) :] + names[: r % len(names)]:  # each round starts one further on
-            start, cpu_start = time.perf_counter(), time.process_time()
-            models[name].train(gradient_steps=args.steps, batch_size=args.batch_size)
-            rates[name].append(args.steps / (time.perf_counter() - start))
-            cpu_rates[name].append(args.steps / (time.process_time() - cpu_start))
+    runs = {name: (lambda m=m: m.train(gradient_steps=args.steps, batch_size=args.batch_size))
+            for name, m in models.items()}
+    rates = time_rounds(runs, args.steps, args.rounds)
 
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch_size}, "
           f"{type(models['PixelSAC'].replay_buffer).__name__}, "
           f"9x{args.image_size}x{args.image_size}, {'bf16 autocast' if args.bf16 else 'fp32'}, "
           f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} round(s)")
-    base, cpu_base = statistics.median(rates["PixelSAC"]), statistics.median(cpu_rates["PixelSAC"])
-    print("| algorithm | steps/s (wall) | ratio to PixelSAC (wall) "
-          "| steps/s (CPU time) | ratio to PixelSAC (CPU time) |")
-    print("| --- | --- | --- | --- | --- |")
-    for name in names:
-        rate, cpu_rate = statistics.median(rates[name]), statistics.median(cpu_rates[name])
-        print(f"| {name} | {rate:.2f} | {rate / base:.2f} | {cpu_rate:.2f} | {cpu_rate / cpu_base:.2f} |")
+    print(ratio_table(rates, "PixelSAC"))
 
 
 if __name__ == "__main__":

@@ -194,7 +194,8 @@ class FrameStackReplayBuffer(ReplayBuffer):
             (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(-1, 1),
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
         )
-        return ReplayBufferSamples(*tuple(map(self.to_torch, data)))
+        # fancy indexing made fresh arrays: share their memory instead of copying (a 9x84x84 batch is 8 MB)
+        return ReplayBufferSamples(*(self.to_torch(array, copy=False) for array in data))
 
     def __getstate__(self) -> dict[str, Any]:
         # Until the ring wraps, only its first n_frames slots hold frames: pickle just those (a view).

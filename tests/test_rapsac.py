@@ -259,3 +259,44 @@ def test_mlp_policy_runs_on_vector_observations():
     model = RAPSAC("MlpPolicy", "Pendulum-v1", learning_starts=20, batch_size=16, policy_kwargs=dict(net_arch=[16]))
     model.learn(60)
     assert math.isfinite(model.logger.name_to_value["train/rap_loss"])
+
+
+def test_joint_aux_update_steps_the_encoder_through_the_critic_optimiser():
+    model = tiny_rapsac(aux_update="joint")
+    in_objective = {id(p) for g in model.objective_optimizer.param_groups for p in g["params"]}
+    assert in_objective == {id(p) for p in model.objective.parameters()}
+    model.learn(60)
+    assert math.isfinite(model.logger.name_to_value["train/rap_loss"])
+    # the encoder has one Adam state, the critic's
+    first = next(model.policy.encoder.parameters())
+    assert first in model.critic.optimizer.state and first not in model.objective_optimizer.state
+    with pytest.raises(ValueError, match="aux_update"):
+        tiny_rapsac(aux_update="both")
+
+
+def _losses_of_one_step(model, seed=0):
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    model.train(gradient_steps=1, batch_size=32)
+    return {k: model.logger.name_to_value[f"train/{k}"] for k in ("critic_loss", "rap_loss", "reward_loss", "actor_loss")}
+
+
+@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
+    not torch.cuda.is_available(), reason="no CUDA device"))])
+def test_bf16_losses_are_finite_and_close_to_fp32_on_the_same_batch(tmp_path, device):
+    model = tiny_rapsac(env=TinyImageEnv(size=32), policy_kwargs=dict(net_arch=[64, 64]), batch_size=32,
+                        device=device)
+    model.learn(100)
+    model.save(tmp_path / "m.zip")
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    runs = {}
+    for mixed_precision in (False, True):
+        m = RAPSAC.load(tmp_path / "m.zip", device=device, mixed_precision=mixed_precision)
+        m.load_replay_buffer(tmp_path / "buffer.pkl")
+        m.set_logger(configure(None, []))
+        m._n_updates = 0  # an actor step
+        runs[mixed_precision] = _losses_of_one_step(m)
+    for key, fp32 in runs[False].items():
+        bf16 = runs[True][key]
+        assert math.isfinite(bf16), key
+        assert bf16 == pytest.approx(fp32, rel=0.1, abs=1e-3), (key, fp32, bf16)

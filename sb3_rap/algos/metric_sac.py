@@ -67,6 +67,10 @@ class MetricSAC(SAC):
     :param target_update_interval: gradient steps between target updates (Table 2: 2 for DMC)
     :param actor_update_interval: gradient steps between actor and alpha updates (Table 2: 2 for DMC)
     :param target_entropy: target entropy of the alpha loss; "auto" is -|A|
+    :param aux_update: "separate" (default, Algorithm 1): the auxiliary loss steps the encoder with an
+        Adam of its own, at the cost of a second backward pass through the encoder; "joint": the
+        auxiliary loss is added to the critic loss and both go through one backward and the
+        critic's Adam (cheaper; the larger loss then dominates the encoder's normalised steps)
     :param critic_loss: "mse" (paper) or "huber" (the released code)
     :param max_grad_norm: clip the critic/encoder gradient norm (None: no clipping)
     :param mixed_precision: run the forward passes under bf16 autocast (fp32 is the reference)
@@ -113,6 +117,7 @@ class MetricSAC(SAC):
         target_update_interval: int = 2,
         actor_update_interval: int = 2,
         target_entropy: str | float = "auto",
+        aux_update: str = "separate",
         critic_loss: str = "mse",
         max_grad_norm: Optional[float] = None,
         mixed_precision: bool = False,
@@ -127,6 +132,8 @@ class MetricSAC(SAC):
         if env is not None:
             env = maybe_make_env(env, verbose)
             _check_action_space(type(self).__name__, env.action_space)
+        if aux_update not in ("separate", "joint"):
+            raise ValueError(f"aux_update must be 'separate' or 'joint', got {aux_update!r}")
         if critic_loss not in ("mse", "huber"):
             raise ValueError(f"critic_loss must be 'mse' or 'huber', got {critic_loss!r}")
         for name, value in (("target_update_interval", target_update_interval), ("actor_update_interval", actor_update_interval)):
@@ -162,6 +169,7 @@ class MetricSAC(SAC):
         self.encoder_tau = encoder_tau
         self.ent_coef_learning_rate = ent_coef_learning_rate
         self.actor_update_interval = actor_update_interval
+        self.aux_update = aux_update
         self.critic_loss = critic_loss
         self.max_grad_norm = max_grad_norm
         self.mixed_precision = mixed_precision
@@ -180,16 +188,18 @@ class MetricSAC(SAC):
         objective = self._make_objective()
         self.objective = None if objective is None else objective.to(self.device)
         self.objective_optimizer = None
-        if self.objective is not None:
+        if self.objective is not None and self._objective_parameters():
             # Algorithm 1 step 8 (and steps 6-7): its own Adam over the encoder and the heads, beside the
-            # critic's Adam over Q-heads and encoder (Table 2 lists an encoder learning rate of its own)
+            # critic's Adam over Q-heads and encoder (Table 2 lists an encoder learning rate of its own);
+            # with aux_update="joint" the heads only (the encoder is stepped by the critic's Adam)
             self.objective_optimizer = self.policy.optimizer_class(
                 self._objective_parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
             )
 
     def _objective_parameters(self) -> list[th.nn.Parameter]:
         assert self.objective is not None
-        return [*self.policy.encoder.parameters(), *self.objective.parameters()]
+        heads = list(self.objective.parameters())
+        return heads if self.aux_update == "joint" else [*self.policy.encoder.parameters(), *heads]
 
     def _stores_frames_once(self) -> bool:
         """Frame-stacked channel-first images (n_stack >= 2 frames of ``frame_channels``) go to the
@@ -234,10 +244,6 @@ class MetricSAC(SAC):
         """Image augmentation of a batch (identity here; DrQ overrides)."""
         return observations
 
-    def _encode(self, observations: th.Tensor, target: bool = False) -> th.Tensor:
-        encoder = self.policy.encoder_target if target else self.policy.encoder
-        return self.policy.extract_features(observations, encoder)
-
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
@@ -267,10 +273,10 @@ class MetricSAC(SAC):
             obs = th.cat([self._augment(data.observations) for _ in range(m)]) if m > 1 else self._augment(data.observations)
             next_obs = data.next_observations
             next_obs = th.cat([self._augment(next_obs) for _ in range(m)]) if m > 1 else self._augment(next_obs)
-            z_all = self._encode(obs)
+            z_all = self.policy.embed(obs)
             with th.no_grad():
                 target_in = th.cat([next_obs, data.observations]) if needs_z_target else next_obs
-                z_target_all = self._encode(target_in, target=True)
+                z_target_all = self.policy.embed(target_in, target=True)
                 z_next_all = z_target_all[: next_obs.shape[0]]
                 # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
                 next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)
@@ -300,19 +306,23 @@ class MetricSAC(SAC):
                     logs[key].append(value)
         logs["critic_loss"].append(critic_loss.detach())
 
-        # Two optimiser steps on one forward pass (Algorithm 1 steps 3 and 6-8): both gradients are taken
-        # at the current parameters before either optimiser moves them.
-        if aux_loss is not None:
+        # "separate": two optimiser steps on one forward pass (Algorithm 1 steps 3 and 6-8), both gradients
+        # taken at the current parameters before either optimiser moves them. "joint": one backward of the sum.
+        separate = aux_loss is not None and self.aux_update == "separate"
+        if separate:
             aux_params = self._objective_parameters()
             aux_grads = th.autograd.grad(aux_loss, aux_params, retain_graph=True, allow_unused=True)
+        if self.objective_optimizer is not None:
+            self.objective_optimizer.zero_grad(set_to_none=True)
         self.critic.optimizer.zero_grad(set_to_none=True)
-        critic_loss.backward()
+        (critic_loss if aux_loss is None or separate else critic_loss + aux_loss).backward()
         if self.max_grad_norm is not None:
             th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.critic.optimizer.step()
-        if aux_loss is not None:
+        if separate:
             for param, grad in zip(aux_params, aux_grads):
                 param.grad = grad
+        if self.objective_optimizer is not None:
             self.objective_optimizer.step()
 
         if step % self.actor_update_interval == 0:

@@ -68,7 +68,8 @@ class MetricSACPolicy(SACPolicy):
     :param features_extractor_kwargs: its keyword arguments
     :param normalize_images: divide images by 255
     :param optimizer_class: optimiser of actor and critic
-    :param optimizer_kwargs: its keyword arguments (no learning rate)
+    :param optimizer_kwargs: its keyword arguments (no learning rate); None gives Adam ``fused=True``
+        (one kernel per step instead of a loop over tensors: ~6x faster steps on CPU)
     :param n_critics: number of Q-networks (clipped double Q: 2)
     """
 
@@ -93,6 +94,8 @@ class MetricSACPolicy(SACPolicy):
         **sac_kwargs: Any,
     ) -> None:
         self.log_std_bounds = tuple(log_std_bounds)
+        if optimizer_kwargs is None and optimizer_class is th.optim.Adam:
+            optimizer_kwargs = {"fused": True}
         super().__init__(
             observation_space,
             action_space,
@@ -135,6 +138,17 @@ class MetricSACPolicy(SACPolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {**super()._get_constructor_parameters(), "log_std_bounds": self.log_std_bounds}
+
+    def embed(self, observations: th.Tensor, target: bool = False) -> th.Tensor:
+        """phi(s), or phi_bar(s) with ``target``. uint8 images are scaled to [0, 1] in one pass straight
+        into the encoder's channels-last layout, and in the autocast dtype when autocast is on
+        (SB3's ``preprocess_obs`` gives the same values in more passes: cast, divide, relayout)."""
+        encoder = self.encoder_target if target else self.encoder
+        if self.normalize_images and observations.dtype == th.uint8 and observations.dim() == 4:
+            device = observations.device.type
+            dtype = th.get_autocast_dtype(device) if th.is_autocast_enabled(device) else th.float32
+            return encoder(observations.to(dtype=dtype, memory_format=th.channels_last).div_(255.0))
+        return self.extract_features(observations, encoder)
 
     @staticmethod
     def q_values(critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
