@@ -93,7 +93,8 @@ def load_checkpoint(algo: type[BaseAlgorithm], checkpoint: Checkpoint, env: GymE
 
 class ResumableCheckpointCallback(BaseCallback):
     """Every ``save_freq`` agent steps, :func:`save_checkpoint` into ``folder``. The schedule follows
-    the model's step counter, so a resumed run keeps it.
+    the model's step counter, so a resumed run keeps it. Checkpoints are taken at the end of a rollout,
+    once its transitions are in the replay buffer (and before the gradient steps that follow it).
 
     :param save_freq: agent steps between checkpoints
     :param folder: the checkpoint folder
@@ -109,8 +110,10 @@ class ResumableCheckpointCallback(BaseCallback):
         self.schedule.start(self.num_timesteps)
 
     def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
         if self.schedule.due(self.num_timesteps):
             checkpoint = save_checkpoint(self.model, self.folder)
             if self.verbose:
                 print(f"checkpoint at {checkpoint.agent_steps} steps: {checkpoint.model_path.parent}")
-        return True
