@@ -72,7 +72,10 @@ GRID_FILE = "grid.yaml"  # the run command's arguments, for `run --out X --resum
 GRID_ARGS = ("methods", "tasks", "seeds", "timesteps", "conf_dir", "overrides", "set", "sweep")
 
 
-def _errors_as_messages(command: Callable[[argparse.Namespace], object]) -> Callable[[argparse.Namespace], object]:
+Command = Callable[[argparse.Namespace], object]
+
+
+def _errors_as_messages(command: Command) -> Command:
     """Bad input (a config error, a missing file, a bad value) ends the command with its message, exit 2."""
 
     @functools.wraps(command)
@@ -105,8 +108,11 @@ def _grid_args(args: argparse.Namespace) -> dict:
         seeds = [int(seed) for seed in _split(args.seeds)]
     except ValueError:
         raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
-    return {"methods": _split(args.methods), "tasks": _split(args.tasks), "seeds": seeds, "timesteps": args.timesteps,
-            "conf_dir": args.conf_dir, "overrides": args.overrides, "set": args.set, "sweep": args.sweep}
+    return {
+        "methods": _split(args.methods), "tasks": _split(args.tasks), "seeds": seeds,
+        "timesteps": args.timesteps, "conf_dir": args.conf_dir, "overrides": args.overrides,
+        "set": args.set, "sweep": args.sweep,
+    }
 
 
 @_errors_as_messages
@@ -123,9 +129,11 @@ def run(args: argparse.Namespace) -> list[dict]:
     if not isinstance(overrides, dict):
         raise ValueError(f"{grid['overrides']}: expected a mapping of hyperparameters to override")
     overrides = merge(overrides, parse_assignments(grid["set"]))
-    sources = " / ".join(filter(None, [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]))
-    specs = expand_grid(grid["methods"], grid["tasks"], grid["seeds"], grid["conf_dir"], overrides, grid["sweep"],
-                        grid["timesteps"], overrides_where=sources or "--timesteps")
+    sources = [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]
+    specs = expand_grid(
+        grid["methods"], grid["tasks"], grid["seeds"], grid["conf_dir"], overrides, grid["sweep"],
+        grid["timesteps"], overrides_where=" / ".join(filter(None, sources)) or "--timesteps",
+    )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / GRID_FILE).write_text(yaml.safe_dump(grid, sort_keys=False))
@@ -160,7 +168,8 @@ def tsne(args: argparse.Namespace) -> Path:
     """Write the t-SNE figure of runs of a results folder."""
     from sb3_rap.experiments.tsne import tsne_from_results
 
-    path = tsne_from_results(args.out, args.task, _split(args.methods), args.seed, args.episodes, args.model, args.png)
+    methods = _split(args.methods)
+    path = tsne_from_results(args.out, args.task, methods, args.seed, args.episodes, args.model, args.png)
     print(f"wrote {path}")
     return path
 
@@ -175,7 +184,9 @@ def check_config(args: argparse.Namespace) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sb3-rap", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="sb3-rap", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("demo", help="train RAPSAC on a distracted DMC task (short budget) and evaluate it")
     p.add_argument("--env", default=DEMO_ENV)
@@ -201,18 +212,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replace a hyperparameter in every run (dotted keys, YAML values), e.g. "
                         "env_kwargs.image_size=32; repeatable")
     p.add_argument("--sweep", action="append", default=[], metavar="KEY=[V1,V2]",
-                   help="run every value (a YAML list) as its own method, labelled algo+KEY=V; repeatable (product)")
-    p.add_argument("--eval-freq", type=int, default=10_000, help="agent steps between evaluations (eval split)")
+                   help="run each value (a YAML list) as its own method, labelled algo+KEY=V; repeatable")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="agent steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=10)
-    p.add_argument("--checkpoint-freq", type=int, help="agent steps between checkpoints (default: --eval-freq; 0: none)")
-    p.add_argument("--diagnostics-freq", type=int, help="agent steps between metric diagnostics (default: --eval-freq)")
+    p.add_argument("--checkpoint-freq", type=int,
+                   help="agent steps between checkpoints (default --eval-freq; 0: none)")
+    p.add_argument("--diagnostics-freq", type=int,
+                   help="agent steps between metric diagnostics (default --eval-freq; 0: none)")
     p.add_argument("--backend", choices=["local", "ray"], default="local")
     p.add_argument("--workers", type=int, default=1, help="local backend: runs at once (processes)")
-    p.add_argument("--ray-address", help="Ray cluster to join, e.g. auto or ray://host:10001 (default: a local one)")
+    p.add_argument("--ray-address", help="Ray cluster to join, e.g. auto (default: start a local one)")
     p.add_argument("--cpus-per-run", type=float, default=1.0, help="Ray backend: CPUs reserved per run")
     p.add_argument("--resume", action="store_true",
-                   help="skip done runs, continue the others from their checkpoints (the grid is read from the folder "
-                        "when --methods is not given)")
+                   help="skip done runs, continue the others from their checkpoints (without --methods: "
+                        "the grid saved in the folder)")
     p.add_argument("--device", default="auto")
     p.add_argument("--threads", type=int, help="torch threads per run")
     p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True)

@@ -1,7 +1,7 @@
 """rl_zoo3 with sb3-rap's algorithms and envs.
 
 ``python -m sb3_rap.zoo train --algo rapsac --env DMC-cartpole-swingup-natural-v0 [rl_zoo3 train options]``
-``python -m sb3_rap.zoo enjoy --algo rapsac --env DMC-cartpole-swingup-natural-v0 -f logs [rl_zoo3 enjoy options]``
+``python -m sb3_rap.zoo enjoy --algo rapsac --env DMC-cartpole-swingup-natural-v0 -f logs [enjoy options]``
 
 Both run rl_zoo3's own ``train`` / ``enjoy`` (training loop, saving, evaluation, logging) after
 registering the algorithms in ``rl_zoo3.ALGOS``, with these changes to the command line:
@@ -19,6 +19,7 @@ rl_zoo3 evaluates the values of ``--env-kwargs``, ``--eval-env-kwargs`` and ``--
 (``image_size:32 fast_render:True split:"'eval'"``); this module reads ``--env-kwargs`` values as Python
 literals only (``ast.literal_eval``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -94,7 +95,9 @@ def train_argv(argv: list[str]) -> list[str]:
     cli_env = check_env_kwargs(known.env, parse_kwargs(known.env_kwargs, "--env-kwargs"), "--env-kwargs")
     env_kwargs = {**(section.get("env_kwargs") or {}), **cli_env}
     eval_kwargs = (
-        parse_kwargs(known.eval_env_kwargs, "--eval-env-kwargs") if known.eval_env_kwargs else {**env_kwargs, "split": "eval"}
+        parse_kwargs(known.eval_env_kwargs, "--eval-env-kwargs")
+        if known.eval_env_kwargs
+        else {**env_kwargs, "split": "eval"}
     )
     out = [*rest, "--algo", known.algo, "--env", known.env, "--conf-file", conf]
     if env_kwargs:

@@ -1,4 +1,5 @@
 """Callbacks: evaluation on the eval split in env frames, metric diagnostics, atomic resumable checkpoints."""
+
 from __future__ import annotations
 
 import json
@@ -6,21 +7,24 @@ import json
 import numpy as np
 import pytest
 import torch
+from conftest import TinyImageEnv
+from peers_helpers import tiny_kwargs
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_rap import DBCSAC, RAPSAC, MICoSAC, PixelSAC
 from sb3_rap.callbacks import (
-    DistractionEvalCallback, MetricDiagnosticsCallback, ResumableCheckpointCallback, diagnose, latest_checkpoint,
+    DistractionEvalCallback,
+    MetricDiagnosticsCallback,
+    ResumableCheckpointCallback,
+    diagnose,
+    latest_checkpoint,
     load_checkpoint,
 )
 from sb3_rap.callbacks.checkpoint import save_checkpoint
 from sb3_rap.callbacks.diagnostics import bound_violation_rate
 from sb3_rap.callbacks.files import read_jsonl, write_json
 from sb3_rap.nn.distances import mico_distance, rap_distance
-
-from conftest import TinyImageEnv
-from peers_helpers import tiny_kwargs
 
 HORIZON = 10
 
@@ -44,8 +48,9 @@ def make_model(algo=PixelSAC, **overrides):
 def test_eval_callback_counts_env_frames_writes_results_and_keeps_best(tmp_path):
     model = make_model()
     results, best = tmp_path / "eval.jsonl", tmp_path / "best.zip"
-    callback = DistractionEvalCallback(Monitor(SplitEnv("eval")), eval_freq=20, n_eval_episodes=2,
-                                       results_path=results, best_model_path=best)
+    callback = DistractionEvalCallback(
+        Monitor(SplitEnv("eval")), eval_freq=20, n_eval_episodes=2, results_path=results, best_model_path=best
+    )
     model.learn(60, callback=callback)
     rows = read_jsonl(results)
     assert [r["agent_steps"] for r in rows] == [20, 40, 60]  # no second evaluation at the end
@@ -55,19 +60,31 @@ def test_eval_callback_counts_env_frames_writes_results_and_keeps_best(tmp_path)
         assert row["mean"] == pytest.approx(np.mean(row["returns"]))
         assert row["std"] == pytest.approx(np.std(row["returns"]))
     assert callback.best_mean == max(r["mean"] for r in rows)
-    assert PixelSAC.load(best).num_timesteps in [r["agent_steps"] for r in rows if r["mean"] == callback.best_mean]
+    assert PixelSAC.load(best).num_timesteps in [
+        r["agent_steps"] for r in rows if r["mean"] == callback.best_mean
+    ]
 
     # continuing with the step counter keeps the schedule and the rows (and the best) already written
-    again = DistractionEvalCallback(Monitor(SplitEnv("eval")), eval_freq=20, n_eval_episodes=1, results_path=results)
+    again = DistractionEvalCallback(
+        Monitor(SplitEnv("eval")), eval_freq=20, n_eval_episodes=1, results_path=results
+    )
     model.learn(30, callback=again, reset_num_timesteps=False)
-    assert [r["agent_steps"] for r in read_jsonl(results)] == [20, 40, 60, 80, 90]  # 90: at the end of training
+    assert [r["agent_steps"] for r in read_jsonl(results)] == [
+        20,
+        40,
+        60,
+        80,
+        90,
+    ]  # 90: at the end of training
     assert again.best_mean >= callback.best_mean
 
 
 def test_eval_callback_logs_eval_keys(tmp_path):
     model = make_model()
     model.set_logger(configure(str(tmp_path), ["csv"]))
-    model.learn(20, callback=DistractionEvalCallback(Monitor(SplitEnv("eval")), eval_freq=20, n_eval_episodes=1))
+    model.learn(
+        20, callback=DistractionEvalCallback(Monitor(SplitEnv("eval")), eval_freq=20, n_eval_episodes=1)
+    )
     header = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
     assert {"eval/mean_reward", "eval/std_reward", "eval/env_frames", "eval/mean_ep_length"} <= set(header)
 
@@ -90,8 +107,14 @@ def test_diagnostics_callback_logs_each_metric_method(algo):
     callback = MetricDiagnosticsCallback(log_freq=15)
     model.learn(40, callback=callback)
     logs = callback.last
-    assert {"distance_mean", "distance_std", "distance_min", "distance_max", "value_gap_mean",
-            "bound_violation_rate"} <= set(logs)
+    assert {
+        "distance_mean",
+        "distance_std",
+        "distance_min",
+        "distance_max",
+        "value_gap_mean",
+        "bound_violation_rate",
+    } <= set(logs)
     assert 0.0 <= logs["bound_violation_rate"] <= 1.0
     assert logs["distance_min"] <= logs["distance_mean"] <= logs["distance_max"]
     assert ("reward_sigma_mean" in logs) == (algo is RAPSAC)  # RAP's Gaussian reward head
@@ -116,7 +139,9 @@ def test_diagnose_uses_the_distance_each_method_learns(algo):
             sigma = model.objective.reward_head(z)[1].mean()
             assert logs["reward_sigma_mean"] == pytest.approx(float(sigma), rel=1e-5)
         else:  # MICo's online distance to the target encoder's embedding
-            d = mico_distance(z, policy.extract_features(data.observations, policy.encoder_target)[j], model.objective.beta)
+            d = mico_distance(
+                z, policy.extract_features(data.observations, policy.encoder_target)[j], model.objective.beta
+            )
     assert logs["distance_mean"] == pytest.approx(float(d.mean()), rel=1e-5)
     assert logs["distance_max"] == pytest.approx(float(d.max()), rel=1e-5)
 
@@ -131,7 +156,10 @@ def test_checkpoint_callback_keeps_one_complete_checkpoint_and_resumes(tmp_path)
     model.learn(50, callback=ResumableCheckpointCallback(save_freq=20, folder=tmp_path))
     checkpoint = latest_checkpoint(tmp_path)
     assert checkpoint.agent_steps == 40
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["latest.json", "step_000000040"]  # no temporary files
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "latest.json",
+        "step_000000040",
+    ]  # no temporary files
     resumed = load_checkpoint(PixelSAC, checkpoint, Monitor(SplitEnv()), device="cpu")
     assert resumed.num_timesteps == 40 and resumed._n_updates == checkpoint.n_updates > 0
     assert resumed.replay_buffer.size() == 40

@@ -1,5 +1,6 @@
 """Experiment tooling: config checks, the runner (one process, a process pool, a local Ray cluster), failed
 runs, resume after a kill, reports, plots and t-SNE on real pixel DMC runs."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,7 +20,9 @@ from sb3_rap.experiments.spec import RunOptions, expand_grid, parse_sweep
 
 TASK = "DMC-cartpole-swingup-natural-v0"  # action repeat 8: one episode is 125 agent steps
 TINY = {
-    "buffer_size": 1000, "batch_size": 16, "learning_starts": 50,
+    "buffer_size": 1000,
+    "batch_size": 16,
+    "learning_starts": 50,
     "policy_kwargs": {"net_arch": [32, 32], "features_extractor_kwargs": {"features_dim": 16, "channels": 8}},
     "env_kwargs": {"image_size": 32, "fast_render": True},
 }
@@ -31,22 +34,39 @@ def write_config(folder, text: str) -> None:
     (folder / "rapsac.yml").write_text(text)
 
 
-@pytest.mark.parametrize("section, match", [
-    ("  learning_rat: 0.1", r"rapsac.yml: DMC-cartpole-swingup-natural-v0: unknown key 'learning_rat' for RAPSAC\. "
-                            r"Did you mean 'learning_rate'\?"),
-    ("  learning_rate: 5e-4", r"rapsac.yml: DMC-cartpole-swingup-natural-v0: 'learning_rate' must be float .*"
-                              r"YAML reads 5e-4 as a string"),
-    ("  batch_size: [128]", r"rapsac.yml: DMC-cartpole-swingup-natural-v0: 'batch_size' must be int, got list"),
-    ("  policy_kwargs: {net_arch: [32, x]}", r"rapsac.yml: .*\.policy_kwargs: 'net_arch' must be"),
-    ("  policy_kwargs: {features_extractor_kwargs: {kernel: [3]}}",
-     r"\.policy_kwargs\.features_extractor_kwargs: unknown key 'kernel' for PixelEncoder"),
-    ("  env_kwargs: {image_size: 32.5}", r"\.env_kwargs: 'image_size' must be int, got float"),
-    ("  env_kwargs: {background: none}", r"\.env_kwargs: 'background' cannot be set here: fixed by the env id"),
-    ("  env_kwargs: {split: eval}", r"\.env_kwargs: 'split' cannot be set here"),
-    ("  frame_stack: 3", r"'frame_stack' cannot be set here: the envs stack frames themselves"),
-    ("  seed: 3", r"'seed' cannot be set here: set per run"),
-    ("  mico_weight: 0.5", r"unknown key 'mico_weight' for RAPSAC"),
-])
+@pytest.mark.parametrize(
+    "section, match",
+    [
+        (
+            "  learning_rat: 0.1",
+            r"rapsac.yml: DMC-cartpole-swingup-natural-v0: unknown key 'learning_rat' for RAPSAC\. "
+            r"Did you mean 'learning_rate'\?",
+        ),
+        (
+            "  learning_rate: 5e-4",
+            r"rapsac.yml: DMC-cartpole-swingup-natural-v0: 'learning_rate' must be float .*"
+            r"YAML reads 5e-4 as a string",
+        ),
+        (
+            "  batch_size: [128]",
+            r"rapsac.yml: DMC-cartpole-swingup-natural-v0: 'batch_size' must be int, got list",
+        ),
+        ("  policy_kwargs: {net_arch: [32, x]}", r"rapsac.yml: .*\.policy_kwargs: 'net_arch' must be"),
+        (
+            "  policy_kwargs: {features_extractor_kwargs: {kernel: [3]}}",
+            r"\.policy_kwargs\.features_extractor_kwargs: unknown key 'kernel' for PixelEncoder",
+        ),
+        ("  env_kwargs: {image_size: 32.5}", r"\.env_kwargs: 'image_size' must be int, got float"),
+        (
+            "  env_kwargs: {background: none}",
+            r"\.env_kwargs: 'background' cannot be set here: fixed by the env id",
+        ),
+        ("  env_kwargs: {split: eval}", r"\.env_kwargs: 'split' cannot be set here"),
+        ("  frame_stack: 3", r"'frame_stack' cannot be set here: the envs stack frames themselves"),
+        ("  seed: 3", r"'seed' cannot be set here: set per run"),
+        ("  mico_weight: 0.5", r"unknown key 'mico_weight' for RAPSAC"),
+    ],
+)
 def test_config_errors_name_the_key_and_the_file(tmp_path, section, match):
     write_config(tmp_path, f"{TASK}:\n{section}\n")
     with pytest.raises(ConfigError, match=match):
@@ -55,37 +75,58 @@ def test_config_errors_name_the_key_and_the_file(tmp_path, section, match):
 
 def test_config_files_are_data_and_their_layout_is_checked(tmp_path):
     write_config(tmp_path, "DMC-cartpole-swingup-nature-v0:\n  batch_size: 8\n")
-    with pytest.raises(ConfigError, match=r"rapsac.yml: 'DMC-cartpole-swingup-nature-v0' is not a registered env id"):
+    with pytest.raises(
+        ConfigError, match=r"rapsac.yml: 'DMC-cartpole-swingup-nature-v0' is not a registered env id"
+    ):
         resolve_hyperparams("rapsac", TASK, tmp_path / "rapsac.yml")
     write_config(tmp_path, f"{TASK}:\n  batch_size: !!python/object/apply:os.getcwd []\n")
     with pytest.raises(ConfigError, match="not valid YAML"):  # safe_load: no Python objects
         resolve_hyperparams("rapsac", TASK, tmp_path / "rapsac.yml")
     write_config(tmp_path, f"_base: &base\n  batch_size: 8\n{TASK}:\n  <<: *base\n  n_timesteps: 10\n")
-    assert resolve_hyperparams("rapsac", TASK, tmp_path / "rapsac.yml") == {"batch_size": 8, "n_timesteps": 10}
+    assert resolve_hyperparams("rapsac", TASK, tmp_path / "rapsac.yml") == {
+        "batch_size": 8,
+        "n_timesteps": 10,
+    }
     with pytest.raises(ConfigError, match="no such config file"):
         resolve_hyperparams("rapsac", TASK, tmp_path / "missing.yml")
 
 
 def test_overrides_and_sweeps_are_checked_and_labelled(tmp_path):
     assert parse_assignments(["policy_kwargs.net_arch=[8, 8]", "train_freq=[1, episode]"]) == {
-        "policy_kwargs": {"net_arch": [8, 8]}, "train_freq": [1, "episode"]}
-    with pytest.raises(ConfigError, match=r"--set/--sweep/--timesteps \(pixelsac, .*\): unknown key 'rap_coef' for PixelSAC"):
+        "policy_kwargs": {"net_arch": [8, 8]},
+        "train_freq": [1, "episode"],
+    }
+    with pytest.raises(
+        ConfigError, match=r"--set/--sweep/--timesteps \(pixelsac, .*\): unknown key 'rap_coef' for PixelSAC"
+    ):
         expand_grid(["pixelsac"], [TASK], [0], overrides={"rap_coef": 0.1})
     with pytest.raises(ConfigError, match=r"--sweep 'rap_coef=0.1': give the values as a YAML list"):
         parse_sweep(["rap_coef=0.1"])
     assert parse_sweep(["a=[1, 2]", "b.c=[x]"]) == [{"a": 1, "b.c": "x"}, {"a": 2, "b.c": "x"}]
-    specs = expand_grid(["rapsac"], [TASK], [0, 1], overrides={"train_freq": [1, "episode"]},
-                        sweep=["rap_coef=[0.1, 0.5]"], timesteps=300)
-    assert [s.run_id for s in specs] == [f"rapsac+rap_coef={v}/{TASK}/seed_{seed}" for v in (0.1, 0.5) for seed in (0, 1)]
+    specs = expand_grid(
+        ["rapsac"],
+        [TASK],
+        [0, 1],
+        overrides={"train_freq": [1, "episode"]},
+        sweep=["rap_coef=[0.1, 0.5]"],
+        timesteps=300,
+    )
+    assert [s.run_id for s in specs] == [
+        f"rapsac+rap_coef={v}/{TASK}/seed_{seed}" for v in (0.1, 0.5) for seed in (0, 1)
+    ]
     assert specs[0].hyperparams["train_freq"] == (1, "episode")  # a tuple, as SB3 wants it
-    assert specs[0].hyperparams["n_timesteps"] == 300 and specs[0].hyperparams["env_kwargs"] == {"action_repeat": 8}
+    assert specs[0].hyperparams["n_timesteps"] == 300 and specs[0].hyperparams["env_kwargs"] == {
+        "action_repeat": 8
+    }
 
 
 @pytest.fixture(scope="module")
 def local_results(tmp_path_factory):
-    """Two seeds of RAP and pixel SAC on distracted cartpole, one process after another, after a run that fails."""
+    """Two seeds of RAP and pixel SAC on distracted cartpole, run one after another, after a failing run."""
     out = tmp_path_factory.mktemp("results")
-    failing = expand_grid(["pixelsac"], [TASK], [0], overrides=TINY, sweep=["env_kwargs.image_size=[8]"], timesteps=200)
+    failing = expand_grid(
+        ["pixelsac"], [TASK], [0], overrides=TINY, sweep=["env_kwargs.image_size=[8]"], timesteps=200
+    )
     specs = failing + expand_grid(["rapsac", "pixelsac"], [TASK], [0, 1], overrides=TINY, timesteps=200)
     return out, run_grid(specs, OPTIONS, out)
 
@@ -101,7 +142,10 @@ def test_local_runner_records_every_run_and_a_failure_does_not_stop_the_others(l
     for status in statuses[1:]:
         folder = run_folder(out, status["method"], TASK, status["seed"])
         rows = read_jsonl(folder.evaluations)
-        assert [(r["agent_steps"], r["env_frames"]) for r in rows] == [(100, 800), (200, 1600)]  # x action repeat 8
+        assert [(r["agent_steps"], r["env_frames"]) for r in rows] == [
+            (100, 800),
+            (200, 1600),
+        ]  # x action repeat 8
         assert status["final_mean"] == rows[-1]["mean"] and folder.final_model.is_file()
         assert yaml.safe_load(folder.config.read_text())["hyperparams"]["env_kwargs"]["image_size"] == 32
     progress = pd.read_csv(run_folder(out, "rapsac", TASK, 0).logs(0) / "progress.csv")
@@ -122,17 +166,35 @@ def test_report_tables_and_figures_match_the_runs(local_results, capsys):
         assert iqm["runs"] == 2 and iqm["ci_low"] <= iqm["iqm"] <= iqm["ci_high"]
         assert iqm["iqm"] == pytest.approx(np.mean(finals))  # the IQM of two values is their mean
     assert "| Task | RAP | SAC |" in (report / "table.md").read_text()
-    assert "pixelsac+env_kwargs.image_size=8" in (report / "report.md").read_text()  # the failed run is listed
+    assert (
+        "pixelsac+env_kwargs.image_size=8" in (report / "report.md").read_text()
+    )  # the failed run is listed
     assert (report / "curves.png").stat().st_size > 10_000 and (report / "iqm.png").stat().st_size > 5_000
     assert "RAP" in capsys.readouterr().out
-    assert set(load_evaluations(out)["method"]) == {"rapsac", "pixelsac"}  # failed runs stay out of the results
+    assert set(load_evaluations(out)["method"]) == {
+        "rapsac",
+        "pixelsac",
+    }  # failed runs stay out of the results
 
 
 @pytest.mark.slow
 def test_tsne_of_the_runs(local_results, capsys):
     out, _ = local_results
     png = out / "tsne.png"
-    main(["tsne", str(out), "--task", TASK, "--methods", "rapsac,pixelsac", "--episodes", "1", "--png", str(png)])
+    main(
+        [
+            "tsne",
+            str(out),
+            "--task",
+            TASK,
+            "--methods",
+            "rapsac,pixelsac",
+            "--episodes",
+            "1",
+            "--png",
+            str(png),
+        ]
+    )
     assert png.stat().st_size > 20_000
     with pytest.raises(SystemExit, match="no final model for micosac"):
         main(["tsne", str(out), "--task", TASK, "--methods", "micosac"])
@@ -159,9 +221,30 @@ def kill_at_350(spec):
 def test_a_killed_run_resumes_from_its_checkpoint_to_the_same_total(tmp_path, capsys):
     overrides = tmp_path / "tiny.yml"
     overrides.write_text(yaml.safe_dump(TINY))
-    args = ["run", "--methods", "pixelsac", "--tasks", TASK, "--seeds", "0", "--timesteps", "400",
-            "--overrides", str(overrides), "--eval-freq", "100", "--eval-episodes", "1", "--checkpoint-freq", "200",
-            "--threads", "1", "--no-progress-bar", "--out", str(tmp_path / "out")]
+    args = [
+        "run",
+        "--methods",
+        "pixelsac",
+        "--tasks",
+        TASK,
+        "--seeds",
+        "0",
+        "--timesteps",
+        "400",
+        "--overrides",
+        str(overrides),
+        "--eval-freq",
+        "100",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "200",
+        "--threads",
+        "1",
+        "--no-progress-bar",
+        "--out",
+        str(tmp_path / "out"),
+    ]
     specs = expand_grid(["pixelsac"], [TASK], [0], overrides=TINY, timesteps=400)
     options = RunOptions(eval_freq=100, eval_episodes=1, checkpoint_freq=200, threads=1)
     (killed,) = run_grid(specs, options, tmp_path / "out", extra_callbacks=kill_at_350)
@@ -190,7 +273,9 @@ def test_a_killed_run_resumes_from_its_checkpoint_to_the_same_total(tmp_path, ca
 @pytest.mark.parametrize("backend", ["pool", "ray"])
 def test_parallel_backends_run_two_seeds_of_two_methods(tmp_path, backend):
     overrides = {**TINY, "learning_starts": 40}
-    specs = expand_grid(["rapsac", "pixelsac"], ["DMC-cartpole-swingup-none-v0"], [0, 1], overrides=overrides, timesteps=60)
+    specs = expand_grid(
+        ["rapsac", "pixelsac"], ["DMC-cartpole-swingup-none-v0"], [0, 1], overrides=overrides, timesteps=60
+    )
     options = RunOptions(eval_freq=60, eval_episodes=1, threads=1, progress_bar=True)
     if backend == "ray":
         ray = pytest.importorskip("ray")

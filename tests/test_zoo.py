@@ -1,4 +1,5 @@
-"""zoo_configs (Table 2 / Table 3 values, every key checked) and the real rl_zoo3 train / enjoy entry points."""
+"""zoo_configs (Table 2 / Table 3 values, every key checked) and the real rl_zoo3 train and enjoy."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +8,7 @@ import yaml
 
 import sb3_rap.envs
 from sb3_rap import RAPSAC
-from sb3_rap.experiments.config import ConfigError, DEFAULT_CONF_DIR, check_file, config_path
+from sb3_rap.experiments.config import DEFAULT_CONF_DIR, ConfigError, check_file, config_path
 from sb3_rap.experiments.methods import METHODS
 from sb3_rap.zoo import enjoy_argv, main, parse_kwargs, register_algos, train_argv
 
@@ -16,18 +17,42 @@ DMC_TASK = "DMC-cartpole-swingup-natural-v0"
 ACTION_REPEATS = {"cartpole-swingup": 8, "cheetah-run": 4, "finger-spin": 2, "walker-walk": 2}
 # Table 2 per domain (the 2D highway takes the CARLA column, with App. D.2's 500K steps)
 DOMAINS = {
-    "DMC": dict(learning_rate=5e-4, buffer_size=1_000_000, actor_update_interval=2, target_update_interval=2,
-                n_timesteps=1_000_000),
-    "Robosuite": dict(learning_rate=1e-3, buffer_size=100_000, actor_update_interval=1, target_update_interval=1,
-                      n_timesteps=500_000),
-    "CARLA": dict(learning_rate=1e-3, buffer_size=100_000, actor_update_interval=2, target_update_interval=2,
-                  n_timesteps=100_000),
-    "Highway": dict(learning_rate=1e-3, buffer_size=100_000, actor_update_interval=2, target_update_interval=2,
-                    n_timesteps=500_000),
+    "DMC": dict(
+        learning_rate=5e-4,
+        buffer_size=1_000_000,
+        actor_update_interval=2,
+        target_update_interval=2,
+        n_timesteps=1_000_000,
+    ),
+    "Robosuite": dict(
+        learning_rate=1e-3,
+        buffer_size=100_000,
+        actor_update_interval=1,
+        target_update_interval=1,
+        n_timesteps=500_000,
+    ),
+    "CARLA": dict(
+        learning_rate=1e-3,
+        buffer_size=100_000,
+        actor_update_interval=2,
+        target_update_interval=2,
+        n_timesteps=100_000,
+    ),
+    "Highway": dict(
+        learning_rate=1e-3,
+        buffer_size=100_000,
+        actor_update_interval=2,
+        target_update_interval=2,
+        n_timesteps=500_000,
+    ),
 }
-SHARED = dict(batch_size=128, gamma=0.99, tau=0.01, encoder_tau=0.05, ent_coef_learning_rate=1e-4, policy="CnnPolicy")
+SHARED = dict(
+    batch_size=128, gamma=0.99, tau=0.01, encoder_tau=0.05, ent_coef_learning_rate=1e-4, policy="CnnPolicy"
+)
 TINY = [
-    "learning_starts:50", "buffer_size:1000", "batch_size:16",
+    "learning_starts:50",
+    "buffer_size:1000",
+    "batch_size:16",
     "policy_kwargs:dict(net_arch=[32, 32], features_extractor_kwargs=dict(features_dim=16, channels=8))",
 ]
 
@@ -65,9 +90,13 @@ def test_configs_hold_table_2_and_table_3(configs, algo):
 
 
 def test_only_an_algorithms_own_options_are_in_its_file(configs):
-    own = {"rapsac": {"preset", "rap_coef", "dynamics_coef"}, "micosac": {"mico_weight", "beta"},
-           "dbcsac": {"bisim_coef", "dynamics_coef", "reward_coef"}, "drqsac": {"image_pad", "n_augmentations"},
-           "pixelsac": set()}
+    own = {
+        "rapsac": {"preset", "rap_coef", "dynamics_coef"},
+        "micosac": {"mico_weight", "beta"},
+        "dbcsac": {"bisim_coef", "dynamics_coef", "reward_coef"},
+        "drqsac": {"image_pad", "n_augmentations"},
+        "pixelsac": set(),
+    }
     common = set(SHARED) | set(DOMAINS["DMC"]) | {"policy_kwargs", "env_kwargs"}
     for algo, sections in configs.items():
         assert set().union(*map(set, sections.values())) - common == own[algo]
@@ -85,15 +114,34 @@ def test_algorithms_are_registered_where_rl_zoo3_reads_them():
 
 
 def test_train_command_line_merges_env_kwargs_and_evaluates_on_the_eval_split():
-    argv = train_argv(["--algo", "rapsac", "--env", "DMC-cheetah-run-natural-v0", "--env-kwargs", "image_size:32",
-                       "fast_render:True", "-n", "10"])
+    argv = train_argv(
+        [
+            "--algo",
+            "rapsac",
+            "--env",
+            "DMC-cheetah-run-natural-v0",
+            "--env-kwargs",
+            "image_size:32",
+            "fast_render:True",
+            "-n",
+            "10",
+        ]
+    )
     assert argv[:2] == ["-n", "10"]
     assert argv[argv.index("--conf-file") + 1] == str(DEFAULT_CONF_DIR / "rapsac.yml")
     env_at, eval_at = argv.index("--env-kwargs"), argv.index("--eval-env-kwargs")
     # the config's action repeat survives the command line's kwargs (rl_zoo3 alone would replace them)
-    assert parse_kwargs(argv[env_at + 1:eval_at], "") == {"action_repeat": 4, "image_size": 32, "fast_render": True}
-    assert parse_kwargs(argv[eval_at + 1:argv.index("--gym-packages")], "") == {
-        "action_repeat": 4, "image_size": 32, "fast_render": True, "split": "eval"}
+    assert parse_kwargs(argv[env_at + 1 : eval_at], "") == {
+        "action_repeat": 4,
+        "image_size": 32,
+        "fast_render": True,
+    }
+    assert parse_kwargs(argv[eval_at + 1 : argv.index("--gym-packages")], "") == {
+        "action_repeat": 4,
+        "image_size": 32,
+        "fast_render": True,
+        "split": "eval",
+    }
     assert argv[-2:] == ["--gym-packages", "sb3_rap.envs"]
 
     enjoy = enjoy_argv(["--algo", "rapsac", "--env", DMC_TASK, "--env-kwargs", "image_size:32"])
@@ -120,34 +168,101 @@ def _run_zoo(capsys, *argv: str) -> str:
 def test_rl_zoo3_trains_evaluates_saves_and_enjoys_a_dmc_pixel_agent(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     out = _run_zoo(
-        capsys, "train", "--algo", "rapsac", "--env", DMC_TASK, "-n", "200", "--seed", "0", "--num-threads", "1",
-        "--env-kwargs", "image_size:32", "fast_render:True", "--hyperparams", *TINY, "head_hidden:32",
-        "--eval-freq", "100", "--eval-episodes", "1", "-f", "logs",
+        capsys,
+        "train",
+        "--algo",
+        "rapsac",
+        "--env",
+        DMC_TASK,
+        "-n",
+        "200",
+        "--seed",
+        "0",
+        "--num-threads",
+        "1",
+        "--env-kwargs",
+        "image_size:32",
+        "fast_render:True",
+        "--hyperparams",
+        *TINY,
+        "head_hidden:32",
+        "--eval-freq",
+        "100",
+        "--eval-episodes",
+        "1",
+        "-f",
+        "logs",
     )
     run = tmp_path / "logs" / "rapsac" / f"{DMC_TASK}_1"
-    assert "eval_env_kwargs={'action_repeat': 8, 'image_size': 32, 'fast_render': True, 'split': 'eval'}" in out
+    assert (
+        "eval_env_kwargs={'action_repeat': 8, 'image_size': 32, 'fast_render': True, 'split': 'eval'}" in out
+    )
     assert "Stacking" not in out and "VecTransposeImage" not in out and "Normaliz" not in out
     evaluations = np.load(run / "evaluations.npz")
     assert list(evaluations["timesteps"]) == [100, 200]
     model = RAPSAC.load(run / f"{DMC_TASK}.zip", custom_objects={"buffer_size": 1})
     assert model.observation_space.shape == (9, 32, 32)  # the env's own frame stack, not stacked again
     assert model.num_timesteps == 200 and (run / "best_model.zip").is_file()
-    args = yaml.load((run / DMC_TASK / "args.yml").read_text(), Loader=yaml.UnsafeLoader)  # rl_zoo3's own file
+    args = yaml.load(
+        (run / DMC_TASK / "args.yml").read_text(), Loader=yaml.UnsafeLoader
+    )  # rl_zoo3's own file
     assert args["eval_env_kwargs"]["split"] == "eval"
 
-    out = _run_zoo(capsys, "enjoy", "--algo", "rapsac", "--env", DMC_TASK, "-f", "logs", "-n", "130",
-                   "--num-threads", "1")
+    out = _run_zoo(
+        capsys,
+        "enjoy",
+        "--algo",
+        "rapsac",
+        "--env",
+        DMC_TASK,
+        "-f",
+        "logs",
+        "-n",
+        "130",
+        "--num-threads",
+        "1",
+    )
     assert "1 Episodes" in out and "Mean reward:" in out
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("algo, env_id", [("pixelsac", "Highway-pixels-v0"), ("drqsac", "Robosuite-Door-distracted-v0")])
-def test_rl_zoo3_trains_robosuite_and_highway_agents_with_their_configs(tmp_path, capsys, monkeypatch, algo, env_id):
+@pytest.mark.parametrize(
+    "algo, env_id", [("pixelsac", "Highway-pixels-v0"), ("drqsac", "Robosuite-Door-distracted-v0")]
+)
+def test_rl_zoo3_trains_robosuite_and_highway_agents_with_their_configs(
+    tmp_path, capsys, monkeypatch, algo, env_id
+):
     monkeypatch.chdir(tmp_path)
-    _run_zoo(capsys, "train", "--algo", algo, "--env", env_id, "-n", "40", "--seed", "0", "--num-threads", "1",
-                   "--env-kwargs", "image_size:32", "--hyperparams", *TINY, "learning_starts:20", "--eval-freq", "-1",
-                   "-f", "logs")
-    model = METHODS[algo].load(tmp_path / "logs" / algo / f"{env_id}_1" / f"{env_id}.zip", custom_objects={"buffer_size": 1})
+    _run_zoo(
+        capsys,
+        "train",
+        "--algo",
+        algo,
+        "--env",
+        env_id,
+        "-n",
+        "40",
+        "--seed",
+        "0",
+        "--num-threads",
+        "1",
+        "--env-kwargs",
+        "image_size:32",
+        "--hyperparams",
+        *TINY,
+        "learning_starts:20",
+        "--eval-freq",
+        "-1",
+        "-f",
+        "logs",
+    )
+    model = METHODS[algo].load(
+        tmp_path / "logs" / algo / f"{env_id}_1" / f"{env_id}.zip", custom_objects={"buffer_size": 1}
+    )
     assert model.num_timesteps == 40 and model.observation_space.shape == (9, 32, 32)
     interval = 1 if env_id.startswith("Robosuite") else 2
-    assert (model.lr_schedule(1.0), model.actor_update_interval, model.target_update_interval) == (1e-3, interval, interval)
+    assert (model.lr_schedule(1.0), model.actor_update_interval, model.target_update_interval) == (
+        1e-3,
+        interval,
+        interval,
+    )

@@ -10,12 +10,12 @@ A checkpoint is written whole into its own ``step_<N>`` folder, each file atomic
 ``latest.json`` is replaced atomically to point at it, and only then are older step folders removed.
 A kill at any moment leaves ``latest.json`` pointing at a complete checkpoint.
 """
+
 from __future__ import annotations
 
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
@@ -52,19 +52,25 @@ def save_checkpoint(model: BaseAlgorithm, folder: str | Path) -> Checkpoint:
     """
     folder = Path(folder)
     step_dir = folder / f"step_{model.num_timesteps:09d}"
-    checkpoint = Checkpoint(model.num_timesteps, int(getattr(model, "_n_updates", 0)),
-                            step_dir / "model.zip", step_dir / "replay_buffer.pkl")
+    checkpoint = Checkpoint(
+        model.num_timesteps,
+        int(getattr(model, "_n_updates", 0)),
+        step_dir / "model.zip",
+        step_dir / "replay_buffer.pkl",
+    )
     atomic_write(checkpoint.model_path, model.save)
     atomic_write(checkpoint.buffer_path, model.save_replay_buffer)
-    write_json(folder / POINTER, {"agent_steps": checkpoint.agent_steps, "n_updates": checkpoint.n_updates,
-                                  "folder": step_dir.name})
+    write_json(
+        folder / POINTER,
+        {"agent_steps": checkpoint.agent_steps, "n_updates": checkpoint.n_updates, "folder": step_dir.name},
+    )
     for old in folder.glob("step_*"):
         if old.is_dir() and old != step_dir:
             shutil.rmtree(old)
     return checkpoint
 
 
-def latest_checkpoint(folder: str | Path) -> Optional[Checkpoint]:
+def latest_checkpoint(folder: str | Path) -> Checkpoint | None:
     """:param folder: a checkpoint folder
     :return: its latest complete checkpoint, or None if there is none"""
     pointer = Path(folder) / POINTER
@@ -72,11 +78,17 @@ def latest_checkpoint(folder: str | Path) -> Optional[Checkpoint]:
         return None
     info = read_json(pointer)
     step_dir = Path(folder) / info["folder"]
-    return Checkpoint(int(info["agent_steps"]), int(info["n_updates"]), step_dir / "model.zip",
-                      step_dir / "replay_buffer.pkl")
+    return Checkpoint(
+        int(info["agent_steps"]),
+        int(info["n_updates"]),
+        step_dir / "model.zip",
+        step_dir / "replay_buffer.pkl",
+    )
 
 
-def load_checkpoint(algo: type[BaseAlgorithm], checkpoint: Checkpoint, env: GymEnv, device: str = "auto") -> BaseAlgorithm:
+def load_checkpoint(
+    algo: type[BaseAlgorithm], checkpoint: Checkpoint, env: GymEnv, device: str = "auto"
+) -> BaseAlgorithm:
     """Rebuild a model from a checkpoint, replay buffer included, to continue with
     ``model.learn(total - model.num_timesteps, reset_num_timesteps=False)``.
 

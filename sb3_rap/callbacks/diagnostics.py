@@ -1,9 +1,10 @@
 """What the metric methods learned, measured on replay batches: the distance between embeddings, the
 reward head's sigma, the dynamics head's error, and how often the value bound
 ``|V(s_i) - V(s_j)| <= d(s_i, s_j)`` (paper Thm 5.3) fails for the critic's values."""
+
 from __future__ import annotations
 
-from typing import Callable, Optional
+from collections.abc import Callable
 
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
@@ -66,13 +67,18 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
         d = distance(objective, z, z_bar, j).float()
         pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
         q = th.min(th.cat(policy.q_values(policy.critic, z, pi_actions), 1), 1)[0]
-        alpha = th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else model.ent_coef_tensor
+        alpha = (
+            th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else model.ent_coef_tensor
+        )
         values = q - alpha.reshape(()) * log_prob.reshape(-1)
         gaps = (values - values[j]).abs()
         logs = {
-            "distance_mean": float(d.mean()), "distance_std": float(d.std()),
-            "distance_min": float(d.min()), "distance_max": float(d.max()),
-            "value_gap_mean": float(gaps.mean()), "bound_violation_rate": bound_violation_rate(gaps, d),
+            "distance_mean": float(d.mean()),
+            "distance_std": float(d.std()),
+            "distance_min": float(d.min()),
+            "distance_max": float(d.max()),
+            "value_gap_mean": float(gaps.mean()),
+            "bound_violation_rate": bound_violation_rate(gaps, d),
         }
         if hasattr(objective, "reward_head"):
             logs["reward_sigma_mean"] = float(objective.reward_head(z)[1].mean())
@@ -92,7 +98,7 @@ class MetricDiagnosticsCallback(BaseCallback):
     :param verbose: verbosity
     """
 
-    def __init__(self, log_freq: int, batch_size: Optional[int] = None, verbose: int = 0) -> None:
+    def __init__(self, log_freq: int, batch_size: int | None = None, verbose: int = 0) -> None:
         super().__init__(verbose)
         self.schedule = StepSchedule(log_freq, "log_freq")
         self.batch_size = batch_size

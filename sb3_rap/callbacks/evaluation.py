@@ -1,8 +1,9 @@
 """Evaluation on the held-out distraction split, counted in environment frames (the paper's x-axis)."""
+
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -52,8 +53,8 @@ class DistractionEvalCallback(BaseCallback):
         eval_env: gym.Env | VecEnv,
         eval_freq: int,
         n_eval_episodes: int = 10,
-        results_path: Optional[str | Path] = None,
-        best_model_path: Optional[str | Path] = None,
+        results_path: str | Path | None = None,
+        best_model_path: str | Path | None = None,
         deterministic: bool = True,
         verbose: int = 0,
     ) -> None:
@@ -100,7 +101,10 @@ class DistractionEvalCallback(BaseCallback):
         :return: the results line
         """
         returns, lengths = evaluate_policy(
-            self.model, self.eval_env, n_eval_episodes=self.n_eval_episodes, deterministic=self.deterministic,
+            self.model,
+            self.eval_env,
+            n_eval_episodes=self.n_eval_episodes,
+            deterministic=self.deterministic,
             return_episode_rewards=True,
         )
         row = {
@@ -119,13 +123,19 @@ class DistractionEvalCallback(BaseCallback):
             self.best_mean = row["mean"]
             if self.best_model_path is not None:
                 atomic_write(self.best_model_path, self.model.save)
-        for key, value in (("mean_reward", row["mean"]), ("std_reward", row["std"]),
-                           ("mean_ep_length", float(np.mean(lengths))), ("env_frames", row["env_frames"]),
-                           ("best_mean_reward", self.best_mean)):
+        for key, value in (
+            ("mean_reward", row["mean"]),
+            ("std_reward", row["std"]),
+            ("mean_ep_length", float(np.mean(lengths))),
+            ("env_frames", row["env_frames"]),
+            ("best_mean_reward", self.best_mean),
+        ):
             self.logger.record(f"eval/{key}", value)
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(self.num_timesteps)
         if self.verbose:
-            print(f"eval at {row['agent_steps']} steps ({row['env_frames']} frames): "
-                  f"{row['mean']:.2f} +- {row['std']:.2f} over {len(returns)} episodes")
+            print(
+                f"eval at {row['agent_steps']} steps ({row['env_frames']} frames): "
+                f"{row['mean']:.2f} +- {row['std']:.2f} over {len(returns)} episodes"
+            )
         return row

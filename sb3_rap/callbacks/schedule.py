@@ -1,4 +1,5 @@
 """When a periodic callback fires: at every multiple of a number of agent steps."""
+
 from __future__ import annotations
 
 

@@ -6,12 +6,14 @@ A file maps registered env ids to sections; top-level keys that start with ``_``
 checked against the constructors that will receive it: the algorithm, the policy, the encoder and
 the env. Nothing is evaluated: ``yaml.safe_load`` only.
 """
+
 from __future__ import annotations
 
 import copy
 import inspect
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import gymnasium as gym
 import yaml
@@ -36,8 +38,12 @@ SECTION_RESERVED = {
     "would stack the stacks again",
     "normalize": "observations are uint8 images that the policy scales; VecNormalize would make them floats",
     "n_envs": "a config describes one env (the paper's setting); for rl_zoo3 give --hyperparams n_envs:N",
-    "env_wrapper": _BY_NAME, "vec_env_wrapper": _BY_NAME, "callback": _BY_NAME, "monitor_kwargs": _BY_NAME,
-    "noise_type": _BY_NAME, "noise_std": _BY_NAME,
+    "env_wrapper": _BY_NAME,
+    "vec_env_wrapper": _BY_NAME,
+    "callback": _BY_NAME,
+    "monitor_kwargs": _BY_NAME,
+    "noise_type": _BY_NAME,
+    "noise_std": _BY_NAME,
     "env": "the env is the section's id",
     "seed": "set per run (sb3-rap run --seeds, rl_zoo3 --seed)",
     "verbose": "set per run (rl_zoo3 --verbose)",
@@ -47,7 +53,8 @@ SECTION_RESERVED = {
 }
 ENV_RESERVED = {"split": "chosen per use: 'train' for training, 'eval' for the evaluation env"}
 POLICY_RESERVED = {
-    "observation_space": "taken from the env", "action_space": "taken from the env",
+    "observation_space": "taken from the env",
+    "action_space": "taken from the env",
     "lr_schedule": "made from learning_rate",
     "share_features_extractor": "fixed by MetricSACPolicy (the critic trains the encoder, the actor "
     "sees detached features)",
@@ -87,7 +94,9 @@ def load_config(path: str | Path) -> dict[str, dict[str, Any]]:
 
     data = read_yaml(path)
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of env ids to hyperparameters, got {type(data).__name__}")
+        raise ConfigError(
+            f"{path}: expected a mapping of env ids to hyperparameters, got {type(data).__name__}"
+        )
     sections = {}
     for key, section in data.items():
         if str(key).startswith("_"):
@@ -99,12 +108,16 @@ def load_config(path: str | Path) -> dict[str, dict[str, Any]]:
                 f"Top-level keys starting with '_' are templates for YAML anchors."
             )
         if not isinstance(section, dict):
-            raise ConfigError(f"{path}: {key}: expected a mapping of hyperparameters, got {type(section).__name__}")
+            raise ConfigError(
+                f"{path}: {key}: expected a mapping of hyperparameters, got {type(section).__name__}"
+            )
         sections[key] = section
     return sections
 
 
-def check_section(algo: str, env_id: str, section: Mapping[str, Any], where: str, policy: str | None = None) -> dict:
+def check_section(
+    algo: str, env_id: str, section: Mapping[str, Any], where: str, policy: str | None = None
+) -> dict:
     """Check one section (or overrides of one) against the algorithm, its policy, encoder and env.
 
     :param algo: algorithm name
@@ -147,8 +160,11 @@ def _check_policy_kwargs(policy_class: type, kwargs: Mapping[str, Any], where: s
     if checked.get("features_extractor_kwargs") is not None:
         extractor = params["features_extractor_class"].default
         checked["features_extractor_kwargs"] = check_kwargs(
-            parameters(extractor), checked["features_extractor_kwargs"], f"{where}.features_extractor_kwargs",
-            extractor.__name__, EXTRACTOR_RESERVED,
+            parameters(extractor),
+            checked["features_extractor_kwargs"],
+            f"{where}.features_extractor_kwargs",
+            extractor.__name__,
+            EXTRACTOR_RESERVED,
         )
     return checked
 
@@ -171,8 +187,10 @@ def check_file(path: str | Path) -> dict[str, dict[str, Any]]:
     :raises ConfigError: at the first problem, naming the file and the key
     """
     algo = algo_of(path)
-    return {env_id: check_section(algo, env_id, section, f"{path}: {env_id}")
-            for env_id, section in load_config(path).items()}
+    return {
+        env_id: check_section(algo, env_id, section, f"{path}: {env_id}")
+        for env_id, section in load_config(path).items()
+    }
 
 
 def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -231,7 +249,10 @@ def parse_assignments(items: list[str], where: str = "--set") -> dict[str, Any]:
 
 
 def resolve_hyperparams(
-    algo: str, env_id: str, path: str | Path | None = None, overrides: Mapping[str, Any] | None = None,
+    algo: str,
+    env_id: str,
+    path: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
     overrides_where: str = "--set",
 ) -> dict[str, Any]:
     """The checked section of ``env_id`` in a config file with ``overrides`` merged in.
@@ -251,5 +272,7 @@ def resolve_hyperparams(
     section = check_section(algo, env_id, sections[env_id], f"{path}: {env_id}")
     if not overrides:
         return section
-    checked = check_section(algo, env_id, overrides, f"{overrides_where} ({algo}, {env_id})", section.get("policy"))
+    checked = check_section(
+        algo, env_id, overrides, f"{overrides_where} ({algo}, {env_id})", section.get("policy")
+    )
     return merge(section, checked)

@@ -1,20 +1,21 @@
 """Where a results folder keeps what::
 
-    <out>/index.csv                                  one row per run: status, steps, final return, error
-    <out>/runs/<method>/<task>/seed_<seed>/
-        config.yaml          the run: algorithm, task, seed, resolved hyperparameters, options
-        status.json          running | done | failed, agent steps, seconds, error
-        evaluations.jsonl    one line per evaluation (agent_steps, env_frames, mean, std, returns, lengths)
-        logs/from_<step>/progress.csv   SB3's training log, one folder per start (0, then each resume)
-        checkpoints/         latest.json + step_<N>/{model.zip, replay_buffer.pkl}
-        best_model.zip       best mean evaluation return
-        final_model.zip      at the end of training
-        error.txt            traceback of a failed run
+<out>/index.csv                                  one row per run: status, steps, final return, error
+<out>/runs/<method>/<task>/seed_<seed>/
+    config.yaml          the run: algorithm, task, seed, resolved hyperparameters, options
+    status.json          running | done | failed, agent steps, seconds, error
+    evaluations.jsonl    one line per evaluation (agent_steps, env_frames, mean, std, returns, lengths)
+    logs/from_<step>/progress.csv   SB3's training log, one folder per start (0, then each resume)
+    checkpoints/         latest.json + step_<N>/{model.zip, replay_buffer.pkl}
+    best_model.zip       best mean evaluation return
+    final_model.zip      at the end of training
+    error.txt            traceback of a failed run
 """
+
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 from sb3_rap.callbacks.files import read_json, write_json
 
@@ -43,7 +44,7 @@ class RunFolder:
         :return: the folder of SB3's log for that start"""
         return self.path / "logs" / f"from_{start_step}"
 
-    def read_status(self) -> Optional[dict[str, Any]]:
+    def read_status(self) -> dict[str, Any] | None:
         """:return: the status record, or None before the run started"""
         return read_json(self.status) if self.status.is_file() else None
 

@@ -1,4 +1,5 @@
 """The algorithms a config or a command line names, and how tables and plots label them."""
+
 from __future__ import annotations
 
 from stable_baselines3.common.base_class import BaseAlgorithm

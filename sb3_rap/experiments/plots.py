@@ -1,11 +1,11 @@
 """Figures of a results folder: learning curves against environment frames (the paper's Fig. 3-4 axes)
 and the interquartile means with their intervals."""
+
 from __future__ import annotations
 
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
 
 from sb3_rap.experiments.methods import display_name, method_order
@@ -20,9 +20,7 @@ def plot_curves(evaluations: pd.DataFrame, path: str | Path, dpi: int = 110) -> 
     :param dpi: resolution
     :return: ``path``
     """
-    tasks = sorted(evaluations["task"].unique())
-    methods = method_order(list(evaluations["method"].unique()))
-    colors = dict(zip(methods, plt.get_cmap("tab10").colors))
+    tasks, methods, colors = _panels(evaluations)
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 3.6), squeeze=False)
     for ax, task in zip(axes[0], tasks):
         for method in methods:
@@ -34,18 +32,21 @@ def plot_curves(evaluations: pd.DataFrame, path: str | Path, dpi: int = 110) -> 
             n = runs["seed"].nunique()
             label = f"{display_name(method)} ({n} run{'s' if n > 1 else ''})"
             ax.plot(x, stats["mean"], marker="o", markersize=3, color=colors[method], label=label)
-            ax.fill_between(x, stats["mean"] - stats["std"], stats["mean"] + stats["std"], color=colors[method],
-                            alpha=0.2, linewidth=0)
+            ax.fill_between(
+                x,
+                stats["mean"] - stats["std"],
+                stats["mean"] + stats["std"],
+                color=colors[method],
+                alpha=0.2,
+                linewidth=0,
+            )
         ax.set_title(task, fontsize=10)
         ax.set_xlabel("environment frames")
         ax.set_ylabel("evaluation return")
         ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path, dpi)
 
 
 def plot_iqm(iqm: pd.DataFrame, path: str | Path, dpi: int = 110) -> Path:
@@ -56,25 +57,49 @@ def plot_iqm(iqm: pd.DataFrame, path: str | Path, dpi: int = 110) -> Path:
     :param dpi: resolution
     :return: ``path``
     """
-    tasks = sorted(iqm["task"].unique())
-    methods = method_order(list(iqm["method"].unique()))
-    colors = dict(zip(methods, plt.get_cmap("tab10").colors))
+    tasks, methods, colors = _panels(iqm)
     names = [display_name(m) for m in reversed(methods)]
     width = 4.0 * len(tasks) + 0.08 * max(map(len, names))  # room for the method names
-    fig, axes = plt.subplots(1, len(tasks), figsize=(width, 1.0 + 0.45 * len(methods)), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(tasks), figsize=(width, 1.0 + 0.45 * len(methods)), sharey=True, squeeze=False
+    )
     for ax, task in zip(axes[0], tasks):
         rows = iqm[iqm["task"] == task].set_index("method")
         for y, method in enumerate(reversed(methods)):
             if method not in rows.index:
                 continue
             row = rows.loc[method]
-            ax.errorbar(row["iqm"], y, xerr=[[row["iqm"] - row["ci_low"]], [row["ci_high"] - row["iqm"]]], fmt="o",
-                        color=colors[method], capsize=4, linewidth=2)
+            ax.errorbar(
+                row["iqm"],
+                y,
+                xerr=[[row["iqm"] - row["ci_low"]], [row["ci_high"] - row["iqm"]]],
+                fmt="o",
+                color=colors[method],
+                capsize=4,
+                linewidth=2,
+            )
         ax.set_yticks(range(len(methods)), names)
         ax.set_ylim(-0.6, len(methods) - 0.4)
         ax.set_title(task, fontsize=10)
         ax.set_xlabel("IQM of final return (95% CI)")
         ax.grid(axis="x", alpha=0.3)
+    return save_figure(fig, path, dpi)
+
+
+def _panels(frame: pd.DataFrame) -> tuple[list[str], list[str], dict[str, tuple]]:
+    """The tasks (one panel each), the methods in Table 1's order, and one colour per method."""
+    methods = method_order(list(frame["method"].unique()))
+    return sorted(frame["task"].unique()), methods, dict(zip(methods, plt.get_cmap("tab10").colors))
+
+
+def save_figure(fig: plt.Figure, path: str | Path, dpi: int) -> Path:
+    """Lay out, write as PNG and close a figure.
+
+    :param fig: the figure
+    :param path: PNG file
+    :param dpi: resolution
+    :return: ``path``
+    """
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)

@@ -1,5 +1,6 @@
 """Tables of a results folder: final returns in the layout of the paper's Table 1, and interquartile
 means with stratified-bootstrap confidence intervals (rliable)."""
+
 from __future__ import annotations
 
 import warnings
@@ -28,7 +29,9 @@ def table1_layout(table: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
     """:param table: from :func:`final_table`
     :param digits: decimals shown
     :return: the paper's Table 1 layout: a row per task, a column per method, cells ``mean ± std``"""
-    cells = table.assign(cell=[f"{m:.{digits}f} ± {s:.{digits}f}" for m, s in zip(table["mean"], table["std"])])
+    cells = table.assign(
+        cell=[f"{m:.{digits}f} ± {s:.{digits}f}" for m, s in zip(table["mean"], table["std"])]
+    )
     wide = cells.pivot(index="task", columns="method", values="cell").fillna("–")
     wide = wide[method_order(list(wide.columns))]
     wide.columns = [display_name(c) for c in wide.columns]
@@ -51,7 +54,9 @@ def iqm_table(final: pd.DataFrame, reps: int = 2000, seed: int = 0) -> pd.DataFr
     try:
         from rliable import library, metrics
     except ImportError as exc:
-        raise ImportError(f"interquartile means need rliable: pip install 'sb3-rap[experiments]' ({exc})") from exc
+        raise ImportError(
+            f"interquartile means need rliable: pip install 'sb3-rap[experiments]' ({exc})"
+        ) from exc
 
     rows = []
     for task, group in final.groupby("task"):
@@ -59,17 +64,27 @@ def iqm_table(final: pd.DataFrame, reps: int = 2000, seed: int = 0) -> pd.DataFr
         with warnings.catch_warnings():  # arch warns about rliable's RandomState argument
             warnings.simplefilter("ignore", FutureWarning)
             points, intervals = library.get_interval_estimates(
-                scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps,
+                scores,
+                lambda x: np.array([metrics.aggregate_iqm(x)]),
+                reps=reps,
                 random_state=np.random.RandomState(seed),
             )
         for method, values in scores.items():
-            rows.append({"task": task, "method": method, "iqm": float(points[method][0]),
-                         "ci_low": float(intervals[method][0, 0]), "ci_high": float(intervals[method][1, 0]),
-                         "runs": len(values)})
+            rows.append(
+                {
+                    "task": task,
+                    "method": method,
+                    "iqm": float(points[method][0]),
+                    "ci_low": float(intervals[method][0, 0]),
+                    "ci_high": float(intervals[method][1, 0]),
+                    "runs": len(values),
+                }
+            )
     table = pd.DataFrame(rows, columns=["task", "method", "iqm", "ci_low", "ci_high", "runs"])
     rank = {method: i for i, method in enumerate(method_order(list(table["method"])))}
-    return table.sort_values(["task", "method"], key=lambda c: c.map(rank) if c.name == "method" else c,
-                             ignore_index=True)
+    return table.sort_values(
+        ["task", "method"], key=lambda c: c.map(rank) if c.name == "method" else c, ignore_index=True
+    )
 
 
 def markdown(frame: pd.DataFrame) -> str:
@@ -77,7 +92,10 @@ def markdown(frame: pd.DataFrame) -> str:
     :return: a GitHub markdown table"""
     frame = frame.reset_index()
     lines = ["| " + " | ".join(map(str, frame.columns)) + " |", "|" + " --- |" * len(frame.columns)]
-    lines += ["| " + " | ".join(str(v).replace("|", "\\|") for v in row) + " |" for row in frame.itertuples(index=False)]
+    lines += [
+        "| " + " | ".join(str(v).replace("|", "\\|") for v in row) + " |"
+        for row in frame.itertuples(index=False)
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -113,13 +131,19 @@ def write_report(out: str | Path, reps: int = 2000, seed: int = 0) -> dict[str, 
     index = load_index(out)
     unfinished = index[index["status"] != "done"]
     frames = ", ".join(f"{t}: {int(f)}" for t, f in table.groupby("task")["env_frames"].max().items())
-    text = [f"# Results of {out.name}\n",
-            f"Final evaluation return (mean ± std over runs of each run's last evaluation on the eval split; "
-            f"environment frames {frames}):\n", markdown(layout),
-            f"\nInterquartile mean of the final returns, 95% stratified bootstrap interval ({reps} resamples):\n",
-            markdown(iqm.assign(method=iqm["method"].map(display_name)).set_index("task").round(2)),
-            "\n![learning curves](curves.png)\n\n![IQM](iqm.png)\n"]
+    text = [
+        f"# Results of {out.name}\n",
+        f"Final evaluation return (mean ± std over runs of each run's last evaluation on the eval split; "
+        f"environment frames {frames}):\n",
+        markdown(layout),
+        f"\nInterquartile mean of the final returns, 95% stratified bootstrap interval ({reps} resamples):\n",
+        markdown(iqm.assign(method=iqm["method"].map(display_name)).set_index("task").round(2)),
+        "\n![learning curves](curves.png)\n\n![IQM](iqm.png)\n",
+    ]
     if len(unfinished):
-        text += ["\nRuns not done:\n", markdown(unfinished[["run_id", "status", "agent_steps", "error"]].set_index("run_id"))]
+        text += [
+            "\nRuns not done:\n",
+            markdown(unfinished[["run_id", "status", "agent_steps", "error"]].set_index("run_id")),
+        ]
     paths["report.md"].write_text("\n".join(text))
     return paths

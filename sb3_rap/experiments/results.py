@@ -1,4 +1,5 @@
 """Read a results folder (see :mod:`sb3_rap.experiments.layout`) into pandas tables."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,8 +9,20 @@ import pandas as pd
 from sb3_rap.callbacks.files import read_jsonl
 from sb3_rap.experiments.layout import INDEX, run_folders
 
-INDEX_COLUMNS = ["run_id", "method", "algo", "task", "seed", "status", "agent_steps", "n_timesteps",
-                 "final_mean", "seconds", "resumed_from", "error"]
+INDEX_COLUMNS = [
+    "run_id",
+    "method",
+    "algo",
+    "task",
+    "seed",
+    "status",
+    "agent_steps",
+    "n_timesteps",
+    "final_mean",
+    "seconds",
+    "resumed_from",
+    "error",
+]
 EVALUATION_COLUMNS = ["method", "task", "seed", "agent_steps", "env_frames", "mean", "std", "episodes"]
 
 
@@ -38,9 +51,18 @@ def load_evaluations(out: str | Path, done_only: bool = True) -> pd.DataFrame:
         if done_only and status["status"] != "done":
             continue
         for row in read_jsonl(folder.evaluations):
-            rows.append({"method": status["method"], "task": status["task"], "seed": status["seed"],
-                         "agent_steps": row["agent_steps"], "env_frames": row["env_frames"], "mean": row["mean"],
-                         "std": row["std"], "episodes": len(row["returns"])})
+            rows.append(
+                {
+                    "method": status["method"],
+                    "task": status["task"],
+                    "seed": status["seed"],
+                    "agent_steps": row["agent_steps"],
+                    "env_frames": row["env_frames"],
+                    "mean": row["mean"],
+                    "std": row["std"],
+                    "episodes": len(row["returns"]),
+                }
+            )
     return pd.DataFrame(rows, columns=EVALUATION_COLUMNS)
 
 

@@ -1,13 +1,15 @@
 """Run a grid of :class:`RunSpec` on one machine (one after another, or a process pool) or on a Ray
 cluster. A failing run is recorded in its folder and the index; the others go on."""
+
 from __future__ import annotations
 
 import multiprocessing
 import traceback
+from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Optional, Sequence
+from typing import Any
 
 from tqdm.auto import tqdm
 
@@ -20,9 +22,15 @@ BACKENDS = ("local", "ray")
 
 
 def run_grid(
-    specs: Sequence[RunSpec], options: RunOptions, out: str | Path, backend: str = "local", workers: int = 1,
-    ray_address: Optional[str] = None, cpus_per_run: float = 1.0, resume: bool = False,
-    extra_callbacks: Optional[ExtraCallbacks] = None,
+    specs: Sequence[RunSpec],
+    options: RunOptions,
+    out: str | Path,
+    backend: str = "local",
+    workers: int = 1,
+    ray_address: str | None = None,
+    cpus_per_run: float = 1.0,
+    resume: bool = False,
+    extra_callbacks: ExtraCallbacks | None = None,
 ) -> list[dict[str, Any]]:
     """Run every spec into ``out`` and write ``out/index.csv``.
 
@@ -75,13 +83,22 @@ def _report(results: Iterable[dict[str, Any]], total: int, bar: bool) -> Iterato
 
 def _crashed(spec: RunSpec, out: Path, exc: BaseException) -> dict[str, Any]:
     """The status of a run whose worker died (the run could not record its own failure)."""
-    status = {**spec_record(spec), "status": "running", "agent_steps": 0, "final_mean": None, "seconds": None,
-              "resumed_from": None, "error": None}
+    status = {
+        **spec_record(spec),
+        "status": "running",
+        "agent_steps": 0,
+        "final_mean": None,
+        "seconds": None,
+        "resumed_from": None,
+        "error": None,
+    }
     text = "".join(traceback.format_exception(exc))
     return record_failure(run_folder(out, spec.method, spec.task, spec.seed), status, exc, text)
 
 
-def _run_pool(specs: Sequence[RunSpec], options: RunOptions, args: tuple, workers: int) -> Iterator[dict[str, Any]]:
+def _run_pool(
+    specs: Sequence[RunSpec], options: RunOptions, args: tuple, workers: int
+) -> Iterator[dict[str, Any]]:
     # spawn: a fresh interpreter per worker (MuJoCo's GL contexts and torch threads do not survive fork)
     options = replace(options, progress_bar=False)
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -94,7 +111,7 @@ def _run_pool(specs: Sequence[RunSpec], options: RunOptions, args: tuple, worker
 
 
 def _run_ray(
-    specs: Sequence[RunSpec], options: RunOptions, args: tuple, address: Optional[str], cpus_per_run: float
+    specs: Sequence[RunSpec], options: RunOptions, args: tuple, address: str | None, cpus_per_run: float
 ) -> Iterator[dict[str, Any]]:
     import ray
 

@@ -1,13 +1,22 @@
 """What to run: one :class:`RunSpec` per method x task x seed (x sweep value), and the options they share."""
+
 from __future__ import annotations
 
 import itertools
 import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any
 
-from sb3_rap.experiments.config import ConfigError, assign, config_path, merge, parse_assignment, resolve_hyperparams
+from sb3_rap.experiments.config import (
+    ConfigError,
+    assign,
+    config_path,
+    merge,
+    parse_assignment,
+    resolve_hyperparams,
+)
 
 
 @dataclass(frozen=True)
@@ -52,10 +61,10 @@ class RunOptions:
 
     eval_freq: int = 10_000
     eval_episodes: int = 10
-    checkpoint_freq: Optional[int] = None
-    diagnostics_freq: Optional[int] = None
+    checkpoint_freq: int | None = None
+    diagnostics_freq: int | None = None
     device: str = "auto"
-    threads: Optional[int] = None
+    threads: int | None = None
     progress_bar: bool = False
     verbose: int = 0
 
@@ -84,8 +93,13 @@ def variant_label(algo: str, assignment: Mapping[str, Any]) -> str:
 
 
 def expand_grid(
-    methods: Sequence[str], tasks: Sequence[str], seeds: Sequence[int], conf_dir: Optional[str | Path] = None,
-    overrides: Optional[Mapping[str, Any]] = None, sweep: Sequence[str] = (), timesteps: Optional[int] = None,
+    methods: Sequence[str],
+    tasks: Sequence[str],
+    seeds: Sequence[int],
+    conf_dir: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    sweep: Sequence[str] = (),
+    timesteps: int | None = None,
     overrides_where: str = "--set/--sweep/--timesteps",
 ) -> list[RunSpec]:
     """Resolve and check every run's hyperparameters before anything runs.
@@ -112,6 +126,10 @@ def expand_grid(
             extra["n_timesteps"] = timesteps
         hyperparams = resolve_hyperparams(algo, task, config_path(algo, conf_dir), extra, overrides_where)
         if "n_timesteps" not in hyperparams:
-            raise ConfigError(f"{config_path(algo, conf_dir)}: {task}: no n_timesteps; add it or give --timesteps")
-        specs += [RunSpec(variant_label(algo, assignment), algo, task, int(seed), hyperparams) for seed in seeds]
+            raise ConfigError(
+                f"{config_path(algo, conf_dir)}: {task}: no n_timesteps; add it or give --timesteps"
+            )
+        specs += [
+            RunSpec(variant_label(algo, assignment), algo, task, int(seed), hyperparams) for seed in seeds
+        ]
     return specs

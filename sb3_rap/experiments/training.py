@@ -1,11 +1,13 @@
 """One run: train with evaluation, diagnostics and checkpoints into its folder; resume a killed one."""
+
 from __future__ import annotations
 
 import json
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any
 
 import gymnasium as gym
 import torch
@@ -33,11 +35,19 @@ ExtraCallbacks = Callable[[RunSpec], list[BaseCallback]]
 
 def spec_record(spec: RunSpec) -> dict[str, Any]:
     """:return: the identity of a run, as status and index rows carry it"""
-    return {"run_id": spec.run_id, "method": spec.method, "algo": spec.algo, "task": spec.task, "seed": spec.seed,
-            "n_timesteps": int(spec.hyperparams["n_timesteps"])}
+    return {
+        "run_id": spec.run_id,
+        "method": spec.method,
+        "algo": spec.algo,
+        "task": spec.task,
+        "seed": spec.seed,
+        "n_timesteps": int(spec.hyperparams["n_timesteps"]),
+    }
 
 
-def record_failure(folder: RunFolder, status: dict[str, Any], exc: BaseException, text: str) -> dict[str, Any]:
+def record_failure(
+    folder: RunFolder, status: dict[str, Any], exc: BaseException, text: str
+) -> dict[str, Any]:
     """Mark a run failed: traceback into ``error.txt``, the error in its status.
 
     :param folder: the run's folder
@@ -63,7 +73,9 @@ def make_env(spec: RunSpec, split: str) -> gym.Env:
 def write_config(folder: RunFolder, spec: RunSpec, options: RunOptions) -> None:
     """:param folder: the run's folder
     :param spec: the run, written to ``config.yaml`` with ``options``"""
-    data = json.loads(json.dumps({**spec_record(spec), "hyperparams": spec.hyperparams, "options": vars(options)}))
+    data = json.loads(
+        json.dumps({**spec_record(spec), "hyperparams": spec.hyperparams, "options": vars(options)})
+    )
     atomic_write(folder.config, lambda f: f.write(yaml.safe_dump(data, sort_keys=False).encode()))
 
 
@@ -71,12 +83,17 @@ def read_spec(folder: RunFolder) -> RunSpec:
     """:param folder: a run's folder
     :return: the run, from its ``config.yaml``"""
     config = yaml.safe_load(folder.config.read_text())
-    return RunSpec(config["method"], config["algo"], config["task"], int(config["seed"]), config["hyperparams"])
+    return RunSpec(
+        config["method"], config["algo"], config["task"], int(config["seed"]), config["hyperparams"]
+    )
 
 
 def train_run(
-    spec: RunSpec, options: RunOptions, out: str | Path, resume: bool = False,
-    extra_callbacks: Optional[ExtraCallbacks] = None,
+    spec: RunSpec,
+    options: RunOptions,
+    out: str | Path,
+    resume: bool = False,
+    extra_callbacks: ExtraCallbacks | None = None,
 ) -> dict[str, Any]:
     """Train one run into ``out/runs/<method>/<task>/seed_<seed>``. It never raises for a failing run:
     the traceback goes to ``error.txt`` and the status says ``failed``.
@@ -99,8 +116,15 @@ def train_run(
     if resume and previous is not None and previous["status"] == "done":
         return previous
     start = time.perf_counter()
-    status: dict[str, Any] = {**spec_record(spec), "status": "running", "agent_steps": 0, "final_mean": None,
-                              "seconds": None, "resumed_from": None, "error": None}
+    status: dict[str, Any] = {
+        **spec_record(spec),
+        "status": "running",
+        "agent_steps": 0,
+        "final_mean": None,
+        "seconds": None,
+        "resumed_from": None,
+        "error": None,
+    }
     envs: list[gym.Env] = []
     try:
         if options.threads:
@@ -112,7 +136,9 @@ def train_run(
                 stale.unlink(missing_ok=True)
         else:
             status["resumed_from"] = checkpoint.agent_steps
-            kept = [row for row in read_jsonl(folder.evaluations) if row["agent_steps"] <= checkpoint.agent_steps]
+            kept = [
+                row for row in read_jsonl(folder.evaluations) if row["agent_steps"] <= checkpoint.agent_steps
+            ]
             write_jsonl(folder.evaluations, kept)
         write_config(folder, spec, options)
         folder.write_status(status)
@@ -123,21 +149,38 @@ def train_run(
         algo = method_class(spec.algo)
         if checkpoint is None:
             kwargs = {k: v for k, v in spec.hyperparams.items() if k not in NOT_ALGO_KWARGS}
-            model = algo(spec.hyperparams.get("policy", "CnnPolicy"), env, seed=spec.seed, device=options.device,
-                         verbose=options.verbose, **kwargs)
+            model = algo(
+                spec.hyperparams.get("policy", "CnnPolicy"),
+                env,
+                seed=spec.seed,
+                device=options.device,
+                verbose=options.verbose,
+                **kwargs,
+            )
         else:
             model = load_checkpoint(algo, checkpoint, env, options.device)
-        model.set_logger(configure(str(folder.logs(model.num_timesteps)), ["csv"] + (["stdout"] if options.verbose else [])))
+        model.set_logger(
+            configure(
+                str(folder.logs(model.num_timesteps)), ["csv"] + (["stdout"] if options.verbose else [])
+            )
+        )
 
         callbacks = _callbacks(model, spec, options, folder, eval_env)
         callbacks += extra_callbacks(spec) if extra_callbacks is not None else []
         total = int(spec.hyperparams["n_timesteps"])
-        model.learn(total - model.num_timesteps, callback=CallbackList(callbacks),
-                    reset_num_timesteps=checkpoint is None, progress_bar=options.progress_bar)
+        model.learn(
+            total - model.num_timesteps,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=checkpoint is None,
+            progress_bar=options.progress_bar,
+        )
         atomic_write(folder.final_model, model.save)
         evaluations = read_jsonl(folder.evaluations)
-        status.update(status="done", agent_steps=int(model.num_timesteps),
-                      final_mean=evaluations[-1]["mean"] if evaluations else None)
+        status.update(
+            status="done",
+            agent_steps=int(model.num_timesteps),
+            final_mean=evaluations[-1]["mean"] if evaluations else None,
+        )
     except Exception as exc:
         status = record_failure(folder, status, exc, traceback.format_exc())
     finally:
@@ -148,14 +191,24 @@ def train_run(
     return status
 
 
-def _callbacks(model, spec: RunSpec, options: RunOptions, folder: RunFolder, eval_env: gym.Env) -> list[BaseCallback]:
-    callbacks: list[BaseCallback] = [DistractionEvalCallback(
-        eval_env, options.eval_freq, options.eval_episodes, folder.evaluations, folder.best_model,
-        verbose=options.verbose,
-    )]
+def _callbacks(
+    model, spec: RunSpec, options: RunOptions, folder: RunFolder, eval_env: gym.Env
+) -> list[BaseCallback]:
+    callbacks: list[BaseCallback] = [
+        DistractionEvalCallback(
+            eval_env,
+            options.eval_freq,
+            options.eval_episodes,
+            folder.evaluations,
+            folder.best_model,
+            verbose=options.verbose,
+        )
+    ]
     checkpoint_freq = options.eval_freq if options.checkpoint_freq is None else options.checkpoint_freq
     if checkpoint_freq:
-        callbacks.append(ResumableCheckpointCallback(checkpoint_freq, folder.checkpoints, verbose=options.verbose))
+        callbacks.append(
+            ResumableCheckpointCallback(checkpoint_freq, folder.checkpoints, verbose=options.verbose)
+        )
     diagnostics_freq = options.eval_freq if options.diagnostics_freq is None else options.diagnostics_freq
     if diagnostics_freq and type(getattr(model, "objective", None)) in DISTANCES:
         callbacks.append(MetricDiagnosticsCallback(diagnostics_freq))

@@ -1,10 +1,11 @@
 """t-SNE of the learned latent space (paper App. E, Fig. 12-13): observations of the evaluation split
 embedded by each model's encoder, coloured by the background video and by the predicted Q-value."""
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import gymnasium as gym
 import matplotlib.pyplot as plt
@@ -13,6 +14,7 @@ import torch as th
 
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.methods import display_name, method_class
+from sb3_rap.experiments.plots import save_figure
 from sb3_rap.experiments.training import make_env, read_spec
 
 # Observations encoded per forward pass.
@@ -61,7 +63,7 @@ def encode(model, observations: np.ndarray, backgrounds: list[str]) -> Latents:
     embeddings, q_values = [], []
     with th.no_grad():
         for start in range(0, len(observations), ENCODE_BATCH):
-            obs, _ = policy.obs_to_tensor(observations[start:start + ENCODE_BATCH])
+            obs, _ = policy.obs_to_tensor(observations[start : start + ENCODE_BATCH])
             z = policy.extract_features(obs, policy.encoder)
             actions = policy.actor(obs, deterministic=True)
             q_values.append(th.min(th.cat(policy.q_values(policy.critic, z, actions), 1), 1)[0].cpu().numpy())
@@ -79,7 +81,9 @@ def tsne(embeddings: np.ndarray, seed: int = 0, perplexity: float = 30.0) -> np.
     if len(embeddings) < 4:
         raise ValueError(f"t-SNE needs at least 4 observations, got {len(embeddings)}: play more episodes")
     perplexity = min(perplexity, (len(embeddings) - 1) / 3)
-    return TSNE(n_components=2, perplexity=perplexity, init="pca", random_state=seed).fit_transform(embeddings)
+    return TSNE(n_components=2, perplexity=perplexity, init="pca", random_state=seed).fit_transform(
+        embeddings
+    )
 
 
 def plot_tsne(panels: dict[str, tuple[np.ndarray, Latents]], path: str | Path, dpi: int = 110) -> Path:
@@ -107,16 +111,24 @@ def plot_tsne(panels: dict[str, tuple[np.ndarray, Latents]], path: str | Path, d
         for ax in (top, bottom):
             ax.set_xticks([])
             ax.set_yticks([])
-    axes[0, -1].legend(title="background", fontsize=8, title_fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                       markerscale=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return Path(path)
+    axes[0, -1].legend(
+        title="background",
+        fontsize=8,
+        title_fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        markerscale=2,
+    )
+    return save_figure(fig, path, dpi)
 
 
 def tsne_from_results(
-    out: str | Path, task: str, methods: Sequence[str], seed: int = 0, episodes: int = 4, model: str = "final",
+    out: str | Path,
+    task: str,
+    methods: Sequence[str],
+    seed: int = 0,
+    episodes: int = 4,
+    model: str = "final",
     path: str | Path | None = None,
 ) -> Path:
     """t-SNE figure of the runs ``methods`` x ``task`` x ``seed`` of a results folder, each model playing
@@ -141,8 +153,10 @@ def tsne_from_results(
         folder = run_folder(out, method, task, seed)
         zip_path = folder.final_model if model == "final" else folder.best_model
         if not zip_path.is_file():
-            raise FileNotFoundError(f"{zip_path}: no {model} model for {method} / {task} / seed {seed} "
-                                    f"(see {Path(out) / 'index.csv'})")
+            raise FileNotFoundError(
+                f"{zip_path}: no {model} model for {method} / {task} / seed {seed} "
+                f"(see {Path(out) / 'index.csv'})"
+            )
         spec = read_spec(folder)
         agent = method_class(spec.algo).load(zip_path, device="cpu", custom_objects={"buffer_size": 1})
         env = make_env(spec, "eval")

@@ -5,6 +5,7 @@ type does not fit the annotation, is a :class:`ConfigError` that names the key a
 from. Values come from ``yaml.safe_load``: numbers, strings, booleans, None, lists and mappings;
 an annotation that only a Python object fits (a class, a callable) accepts none of them.
 """
+
 from __future__ import annotations
 
 import collections.abc
@@ -13,8 +14,9 @@ import inspect
 import re
 import types
 import typing
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: a float needs a dot (5.0e-4).
 _YAML_FLOAT_TRAP = re.compile(r"[-+]?\d+e[-+]?\d+", re.IGNORECASE)
@@ -44,9 +46,11 @@ def parameters(factory: Callable) -> dict[str, Param]:
     :param factory: a class or a function
     :return: name -> :class:`Param`
     """
-    functions = [factory] if not isinstance(factory, type) else [
-        klass.__dict__["__init__"] for klass in inspect.getmro(factory) if "__init__" in klass.__dict__
-    ]
+    functions = (
+        [factory]
+        if not isinstance(factory, type)
+        else [klass.__dict__["__init__"] for klass in inspect.getmro(factory) if "__init__" in klass.__dict__]
+    )
     params: dict[str, Param] = {}
     for function in functions:
         signature = inspect.signature(function)
@@ -118,7 +122,10 @@ def type_name(hint: Any) -> str:
 
 
 def check_kwargs(
-    params: Mapping[str, Param], kwargs: Mapping[str, Any], where: str, owner: str,
+    params: Mapping[str, Param],
+    kwargs: Mapping[str, Any],
+    where: str,
+    owner: str,
     reserved: Mapping[str, str] | None = None,
 ) -> dict[str, Any]:
     """Check ``kwargs`` against the keyword arguments ``params`` of what will receive them.
@@ -140,7 +147,9 @@ def check_kwargs(
             known = [k for k in params if k not in reserved]
             close = difflib.get_close_matches(str(key), known, n=1)
             hint = f" Did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(f"{where}: unknown key {key!r} for {owner}.{hint} Known keys: {', '.join(sorted(known))}")
+            raise ConfigError(
+                f"{where}: unknown key {key!r} for {owner}.{hint} Known keys: {', '.join(sorted(known))}"
+            )
         expected = params[key].hint
         if not matches(value, expected):
             trap = ""
