@@ -11,14 +11,14 @@ PYTEST_ARGS ?= -m "slow or not slow"
 
 install: $(STAMP)
 
-$(STAMP): setup.cfg pyproject.toml
+$(STAMP): setup.cfg pyproject.toml constraints.txt
 	@command -v ldconfig >/dev/null && ldconfig -p | grep -q 'libEGL.so.1' || \
 	  (echo "installing the system EGL/Mesa libraries for headless MuJoCo"; \
 	   apt-get update -qq && apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 >/dev/null)
 	test -d $(VENV) || $(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q torch==2.13.0 -e ".[all,dev]"
+	$(BIN)/pip install -q -c constraints.txt torch==2.13.0 -e ".[all,dev]"
 	$(BIN)/python -c "import torch, sys; v = torch.__version__; print('torch', v); sys.exit(0 if v.startswith('2.13.0') and not torch.version.cuda else 'torch was replaced: ' + v)"
 	touch $(STAMP)
 
