@@ -19,6 +19,9 @@ from sb3_rap.experiments.training import make_env, read_spec
 
 # Observations encoded per forward pass.
 ENCODE_BATCH = 256
+# Below this largest per-dimension std the embeddings are one point: there is nothing to map (and
+# scikit-learn's PCA initialisation would divide by zero).
+COLLAPSED_STD = 1e-4
 
 
 @dataclass
@@ -71,26 +74,29 @@ def encode(model, observations: np.ndarray, backgrounds: list[str]) -> Latents:
     return Latents(np.concatenate(embeddings), np.concatenate(q_values), backgrounds)
 
 
-def tsne(embeddings: np.ndarray, seed: int = 0, perplexity: float = 30.0) -> np.ndarray:
+def tsne(embeddings: np.ndarray, seed: int = 0, perplexity: float = 30.0) -> np.ndarray | None:
     """:param embeddings: (N, n) with N >= 4
     :param seed: seed of t-SNE
     :param perplexity: t-SNE perplexity (capped at (N - 1) / 3 for small N)
-    :return: (N, 2) scikit-learn t-SNE coordinates"""
+    :return: (N, 2) scikit-learn t-SNE coordinates, or None when the embeddings are one point (the
+        encoder has collapsed: largest per-dimension std below ``COLLAPSED_STD``)"""
     from sklearn.manifold import TSNE
 
     if len(embeddings) < 4:
         raise ValueError(f"t-SNE needs at least 4 observations, got {len(embeddings)}: play more episodes")
+    if embeddings.std(0).max() < COLLAPSED_STD:
+        return None
     perplexity = min(perplexity, (len(embeddings) - 1) / 3)
     return TSNE(n_components=2, perplexity=perplexity, init="pca", random_state=seed).fit_transform(
         embeddings
     )
 
 
-def plot_tsne(panels: dict[str, tuple[np.ndarray, Latents]], path: str | Path, dpi: int = 110) -> Path:
+def plot_tsne(panels: dict[str, tuple[np.ndarray | None, Latents]], path: str | Path, dpi: int = 110) -> Path:
     """Top row: points coloured by background video (Fig. 12); bottom row: by predicted Q, darker is
-    higher (Fig. 13); one column per model.
+    higher (Fig. 13); one column per model (a collapsed encoder's column says so).
 
-    :param panels: title -> (t-SNE coordinates, latents)
+    :param panels: title -> (t-SNE coordinates or None for collapsed embeddings, latents)
     :param path: PNG file
     :param dpi: resolution
     :return: ``path``
@@ -100,18 +106,33 @@ def plot_tsne(panels: dict[str, tuple[np.ndarray, Latents]], path: str | Path, d
     fig, axes = plt.subplots(2, len(panels), figsize=(4.2 * len(panels) + 1.6, 7.6), squeeze=False)
     for column, (title, (xy, latents)) in enumerate(panels.items()):
         top, bottom = axes[0, column], axes[1, column]
+        top.set_title(f"{title}: background video", fontsize=10)
+        bottom.set_title(f"{title}: predicted Q", fontsize=10)
+        for ax in (top, bottom):
+            ax.set_xticks([])
+            ax.set_yticks([])
+        if xy is None:
+            spread = latents.embeddings.std(0).max()
+            for ax in (top, bottom):
+                ax.text(
+                    0.5,
+                    0.5,
+                    f"all {len(latents.backgrounds)} embeddings equal\n(largest std {spread:.1e}):\n"
+                    "the encoder has collapsed",
+                    ha="center",
+                    va="center",
+                    transform=ax.transAxes,
+                )
+            continue
         for name in names:
             mask = np.array([b == name for b in latents.backgrounds])
             if mask.any():
                 top.scatter(xy[mask, 0], xy[mask, 1], s=9, color=colors[name], label=name)
-        top.set_title(f"{title}: background video", fontsize=10)
         points = bottom.scatter(xy[:, 0], xy[:, 1], s=9, c=latents.q_values, cmap="Blues")
-        bottom.set_title(f"{title}: predicted Q", fontsize=10)
         fig.colorbar(points, ax=bottom, fraction=0.046, pad=0.02)
-        for ax in (top, bottom):
-            ax.set_xticks([])
-            ax.set_yticks([])
+    handles = [plt.Line2D([], [], marker="o", linestyle="", color=colors[name], label=name) for name in names]
     axes[0, -1].legend(
+        handles=handles,
         title="background",
         fontsize=8,
         title_fontsize=8,
