@@ -17,6 +17,7 @@ from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import load_evaluations
 from sb3_rap.experiments.runner import run_grid
 from sb3_rap.experiments.spec import RunOptions, expand_grid, parse_sweep
+from sb3_rap.experiments.tsne import Latents, plot_tsne, tsne
 
 TASK = "DMC-cartpole-swingup-natural-v0"  # action repeat 8: one episode is 125 agent steps
 TINY = {
@@ -132,6 +133,7 @@ def local_results(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore:Treating image space as channels-last")  # the failing run's 8x8 images
 def test_local_runner_records_every_run_and_a_failure_does_not_stop_the_others(local_results):
     out, statuses = local_results
     assert [s["status"] for s in statuses] == ["failed", "done", "done", "done", "done"]
@@ -198,6 +200,15 @@ def test_tsne_of_the_runs(local_results, capsys):
     assert png.stat().st_size > 20_000
     with pytest.raises(SystemExit, match="no final model for micosac"):
         main(["tsne", str(out), "--task", TASK, "--methods", "micosac"])
+
+
+def test_tsne_draws_a_collapsed_encoder_as_a_message(tmp_path):
+    rng = np.random.default_rng(0)
+    spread = Latents(rng.normal(size=(12, 4)), rng.normal(size=12), ["a"] * 6 + ["b"] * 6)
+    collapsed = Latents(np.ones((12, 4)), np.zeros(12), ["a"] * 12)
+    assert tsne(collapsed.embeddings) is None and tsne(spread.embeddings).shape == (12, 2)
+    plot_tsne({"RAP": (None, collapsed), "MICo": (tsne(spread.embeddings), spread)}, tmp_path / "t.png")
+    assert (tmp_path / "t.png").stat().st_size > 10_000
 
 
 class KillAt(BaseCallback):
