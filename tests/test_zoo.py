@@ -15,36 +15,13 @@ from sb3_rap.zoo import enjoy_argv, main, parse_kwargs, register_algos, train_ar
 DMC_TASK = "DMC-cartpole-swingup-natural-v0"
 # Table 3 (and App. C.2 for CARLA)
 ACTION_REPEATS = {"cartpole-swingup": 8, "cheetah-run": 4, "finger-spin": 2, "walker-walk": 2}
-# Table 2 per domain (the 2D highway takes the CARLA column, with App. D.2's 500K steps)
+# Table 2 per domain (the 2D highway takes the CARLA column, with App. D.2's 500K steps):
+# learning rate, replay capacity, actor and target update interval, agent steps
 DOMAINS = {
-    "DMC": dict(
-        learning_rate=5e-4,
-        buffer_size=1_000_000,
-        actor_update_interval=2,
-        target_update_interval=2,
-        n_timesteps=1_000_000,
-    ),
-    "Robosuite": dict(
-        learning_rate=1e-3,
-        buffer_size=100_000,
-        actor_update_interval=1,
-        target_update_interval=1,
-        n_timesteps=500_000,
-    ),
-    "CARLA": dict(
-        learning_rate=1e-3,
-        buffer_size=100_000,
-        actor_update_interval=2,
-        target_update_interval=2,
-        n_timesteps=100_000,
-    ),
-    "Highway": dict(
-        learning_rate=1e-3,
-        buffer_size=100_000,
-        actor_update_interval=2,
-        target_update_interval=2,
-        n_timesteps=500_000,
-    ),
+    "DMC": (5e-4, 1_000_000, 2, 1_000_000),
+    "Robosuite": (1e-3, 100_000, 1, 500_000),
+    "CARLA": (1e-3, 100_000, 2, 100_000),
+    "Highway": (1e-3, 100_000, 2, 500_000),
 }
 SHARED = dict(
     batch_size=128, gamma=0.99, tau=0.01, encoder_tau=0.05, ent_coef_learning_rate=1e-4, policy="CnnPolicy"
@@ -73,7 +50,15 @@ def test_every_algorithm_has_a_checked_config_for_every_env(configs):
 def test_configs_hold_table_2_and_table_3(configs, algo):
     for env_id, section in configs[algo].items():
         domain = next(d for d in DOMAINS if env_id.lower().startswith(d.lower()))
-        for key, value in {**SHARED, **DOMAINS[domain]}.items():
+        lr, capacity, interval, steps = DOMAINS[domain]
+        column = {
+            "learning_rate": lr,
+            "buffer_size": capacity,
+            "actor_update_interval": interval,
+            "target_update_interval": interval,
+            "n_timesteps": steps,
+        }
+        for key, value in {**SHARED, **column}.items():
             assert section[key] == value, (algo, env_id, key)
         encoder = section["policy_kwargs"]["features_extractor_kwargs"]
         if domain == "CARLA":
@@ -97,7 +82,15 @@ def test_only_an_algorithms_own_options_are_in_its_file(configs):
         "drqsac": {"image_pad", "n_augmentations"},
         "pixelsac": set(),
     }
-    common = set(SHARED) | set(DOMAINS["DMC"]) | {"policy_kwargs", "env_kwargs"}
+    common = set(SHARED) | {
+        "learning_rate",
+        "buffer_size",
+        "actor_update_interval",
+        "target_update_interval",
+        "n_timesteps",
+        "policy_kwargs",
+        "env_kwargs",
+    }
     for algo, sections in configs.items():
         assert set().union(*map(set, sections.values())) - common == own[algo]
 
@@ -164,64 +157,30 @@ def _run_zoo(capsys, *argv: str) -> str:
     return capsys.readouterr().out
 
 
+def _zoo_train(capsys, algo: str, env_id: str, options: str, *hyperparams: str) -> str:
+    """rl_zoo3 train into ./logs with seed 0, one thread, tiny networks and ``hyperparams``."""
+    common = f"train --algo {algo} --env {env_id} --seed 0 --num-threads 1 -f logs {options}".split()
+    return _run_zoo(capsys, *common, "--hyperparams", *TINY, *hyperparams)
+
+
 @pytest.mark.slow
 def test_rl_zoo3_trains_evaluates_saves_and_enjoys_a_dmc_pixel_agent(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    out = _run_zoo(
-        capsys,
-        "train",
-        "--algo",
-        "rapsac",
-        "--env",
-        DMC_TASK,
-        "-n",
-        "200",
-        "--seed",
-        "0",
-        "--num-threads",
-        "1",
-        "--env-kwargs",
-        "image_size:32",
-        "fast_render:True",
-        "--hyperparams",
-        *TINY,
-        "head_hidden:32",
-        "--eval-freq",
-        "100",
-        "--eval-episodes",
-        "1",
-        "-f",
-        "logs",
-    )
+    options = "-n 200 --eval-freq 100 --eval-episodes 1 --env-kwargs image_size:32 fast_render:True"
+    out = _zoo_train(capsys, "rapsac", DMC_TASK, options, "head_hidden:32")
     run = tmp_path / "logs" / "rapsac" / f"{DMC_TASK}_1"
-    assert (
-        "eval_env_kwargs={'action_repeat': 8, 'image_size': 32, 'fast_render': True, 'split': 'eval'}" in out
-    )
+    expected = "{'action_repeat': 8, 'image_size': 32, 'fast_render': True, 'split': 'eval'}"
+    assert f"eval_env_kwargs={expected}" in out
     assert "Stacking" not in out and "VecTransposeImage" not in out and "Normaliz" not in out
     evaluations = np.load(run / "evaluations.npz")
     assert list(evaluations["timesteps"]) == [100, 200]
     model = RAPSAC.load(run / f"{DMC_TASK}.zip", custom_objects={"buffer_size": 1})
     assert model.observation_space.shape == (9, 32, 32)  # the env's own frame stack, not stacked again
     assert model.num_timesteps == 200 and (run / "best_model.zip").is_file()
-    args = yaml.load(
-        (run / DMC_TASK / "args.yml").read_text(), Loader=yaml.UnsafeLoader
-    )  # rl_zoo3's own file
+    args = yaml.load((run / DMC_TASK / "args.yml").read_text(), Loader=yaml.UnsafeLoader)  # rl_zoo3's file
     assert args["eval_env_kwargs"]["split"] == "eval"
 
-    out = _run_zoo(
-        capsys,
-        "enjoy",
-        "--algo",
-        "rapsac",
-        "--env",
-        DMC_TASK,
-        "-f",
-        "logs",
-        "-n",
-        "130",
-        "--num-threads",
-        "1",
-    )
+    out = _run_zoo(capsys, *f"enjoy --algo rapsac --env {DMC_TASK} -f logs -n 130 --num-threads 1".split())
     assert "1 Episodes" in out and "Mean reward:" in out
 
 
@@ -233,29 +192,7 @@ def test_rl_zoo3_trains_robosuite_and_highway_agents_with_their_configs(
     tmp_path, capsys, monkeypatch, algo, env_id
 ):
     monkeypatch.chdir(tmp_path)
-    _run_zoo(
-        capsys,
-        "train",
-        "--algo",
-        algo,
-        "--env",
-        env_id,
-        "-n",
-        "40",
-        "--seed",
-        "0",
-        "--num-threads",
-        "1",
-        "--env-kwargs",
-        "image_size:32",
-        "--hyperparams",
-        *TINY,
-        "learning_starts:20",
-        "--eval-freq",
-        "-1",
-        "-f",
-        "logs",
-    )
+    _zoo_train(capsys, algo, env_id, "-n 40 --eval-freq -1 --env-kwargs image_size:32", "learning_starts:20")
     model = METHODS[algo].load(
         tmp_path / "logs" / algo / f"{env_id}_1" / f"{env_id}.zip", custom_objects={"buffer_size": 1}
     )

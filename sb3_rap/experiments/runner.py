@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import write_index
 from sb3_rap.experiments.spec import RunOptions, RunSpec
-from sb3_rap.experiments.training import ExtraCallbacks, record_failure, spec_record, train_run
+from sb3_rap.experiments.training import ExtraCallbacks, initial_status, record_failure, train_run
 
 BACKENDS = ("local", "ray")
 
@@ -83,17 +83,8 @@ def _report(results: Iterable[dict[str, Any]], total: int, bar: bool) -> Iterato
 
 def _crashed(spec: RunSpec, out: Path, exc: BaseException) -> dict[str, Any]:
     """The status of a run whose worker died (the run could not record its own failure)."""
-    status = {
-        **spec_record(spec),
-        "status": "running",
-        "agent_steps": 0,
-        "final_mean": None,
-        "seconds": None,
-        "resumed_from": None,
-        "error": None,
-    }
     text = "".join(traceback.format_exception(exc))
-    return record_failure(run_folder(out, spec.method, spec.task, spec.seed), status, exc, text)
+    return record_failure(run_folder(out, spec.method, spec.task, spec.seed), initial_status(spec), exc, text)
 
 
 def _run_pool(

@@ -45,6 +45,19 @@ def spec_record(spec: RunSpec) -> dict[str, Any]:
     }
 
 
+def initial_status(spec: RunSpec) -> dict[str, Any]:
+    """:return: the status record of a run that has just started"""
+    return {
+        **spec_record(spec),
+        "status": "running",
+        "agent_steps": 0,
+        "final_mean": None,
+        "seconds": None,
+        "resumed_from": None,
+        "error": None,
+    }
+
+
 def record_failure(
     folder: RunFolder, status: dict[str, Any], exc: BaseException, text: str
 ) -> dict[str, Any]:
@@ -116,15 +129,7 @@ def train_run(
     if resume and previous is not None and previous["status"] == "done":
         return previous
     start = time.perf_counter()
-    status: dict[str, Any] = {
-        **spec_record(spec),
-        "status": "running",
-        "agent_steps": 0,
-        "final_mean": None,
-        "seconds": None,
-        "resumed_from": None,
-        "error": None,
-    }
+    status = initial_status(spec)
     envs: list[gym.Env] = []
     try:
         if options.threads:
