@@ -38,11 +38,12 @@ class RunFolder:
         self.best_model = self.path / "best_model.zip"
         self.final_model = self.path / "final_model.zip"
         self.error = self.path / "error.txt"
+        self.logs_dir = self.path / "logs"
 
     def logs(self, start_step: int) -> Path:
         """:param start_step: the agent step the (resumed) training starts from
         :return: the folder of SB3's log for that start"""
-        return self.path / "logs" / f"from_{start_step}"
+        return self.logs_dir / f"from_{start_step}"
 
     def read_status(self) -> dict[str, Any] | None:
         """:return: the status record, or None before the run started"""

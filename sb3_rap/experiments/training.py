@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import time
 import traceback
 from collections.abc import Callable
@@ -136,9 +137,11 @@ def train_run(
             torch.set_num_threads(options.threads)
         checkpoint = latest_checkpoint(folder.checkpoints) if resume else None
         folder.path.mkdir(parents=True, exist_ok=True)
-        if checkpoint is None:
+        if checkpoint is None:  # a fresh start leaves nothing of an earlier attempt to resume from
             for stale in (folder.evaluations, folder.error, folder.best_model, folder.final_model):
                 stale.unlink(missing_ok=True)
+            for stale in (folder.checkpoints, folder.logs_dir):
+                shutil.rmtree(stale, ignore_errors=True)
         else:
             status["resumed_from"] = checkpoint.agent_steps
             kept = [
