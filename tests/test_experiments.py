@@ -103,6 +103,8 @@ def test_overrides_and_sweeps_are_checked_and_labelled(tmp_path):
         expand_grid(["pixelsac"], [TASK], [0], overrides={"rap_coef": 0.1})
     with pytest.raises(ConfigError, match=r"--sweep 'rap_coef=0.1': give the values as a YAML list"):
         parse_sweep(["rap_coef=0.1"])
+    with pytest.raises(ConfigError, match="runs named twice"):
+        expand_grid(["pixelsac"], [TASK], [0, 0])
     assert parse_sweep(["a=[1, 2]", "b.c=[x]"]) == [{"a": 1, "b.c": "x"}, {"a": 2, "b.c": "x"}]
     specs = expand_grid(
         ["rapsac"],

@@ -87,9 +87,13 @@ def parse_sweep(items: Sequence[str]) -> list[dict[str, Any]]:
 
 
 def variant_label(algo: str, assignment: Mapping[str, Any]) -> str:
-    """:return: ``algo`` for no assignment, else ``algo+key=value+...`` (values as compact JSON)"""
+    """:return: ``algo`` for no assignment, else ``algo+key=value+...`` (values as compact JSON)
+    :raises ConfigError: for a value with a ``/`` (the label names a folder)"""
     parts = [f"{key}={json.dumps(value, separators=(',', ':'))}" for key, value in assignment.items()]
-    return "+".join([algo, *parts])
+    label = "+".join([algo, *parts])
+    if "/" in label:
+        raise ConfigError(f"--sweep value in {label!r}: the label names a folder and cannot contain '/'")
+    return label
 
 
 def expand_grid(
@@ -132,4 +136,7 @@ def expand_grid(
         specs += [
             RunSpec(variant_label(algo, assignment), algo, task, int(seed), hyperparams) for seed in seeds
         ]
+    repeated = sorted({s.run_id for s in specs if [t.run_id for t in specs].count(s.run_id) > 1})
+    if repeated:
+        raise ConfigError(f"runs named twice (a method, task or seed given twice?): {', '.join(repeated)}")
     return specs
