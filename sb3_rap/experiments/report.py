@@ -57,6 +57,11 @@ def iqm_table(final: pd.DataFrame, reps: int = 2000, seed: int = 0) -> pd.DataFr
         raise ImportError(
             f"interquartile means need rliable: pip install 'sb3-rap[experiments]' ({exc})"
         ) from exc
+    except TypeError as exc:  # arch 7.x (rliable 1.2.0 needs arch < 8) fails to import under pandas 3
+        raise ImportError(
+            f"rliable's bootstrap package arch does not import ({exc}): rliable 1.2.0 needs arch < 8, "
+            f"which needs pandas < 3: pip install pandas==2.3.3 arch==7.2.0"
+        ) from exc
 
     rows = []
     for task, group in final.groupby("task"):
