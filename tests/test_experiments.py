@@ -276,7 +276,7 @@ def test_a_killed_run_resumes_from_its_checkpoint_to_the_same_total(tmp_path, ca
     assert final.num_timesteps == 400 and final._n_updates > 300
     assert "1 of 1 runs done" in capsys.readouterr().out
 
-    main([*args, "--resume"])  # a done run is left alone
+    main(["run", "--out", str(tmp_path / "out"), "--resume"])  # the saved grid; a done run is left alone
     assert folder.read_status()["seconds"] == status["seconds"]
     with pytest.raises(SystemExit, match="nothing to resume"):
         main(["run", "--out", str(tmp_path / "elsewhere"), "--resume"])
