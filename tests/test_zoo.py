@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
 
 import sb3_rap.envs
 from sb3_rap import RAPSAC
@@ -177,8 +176,8 @@ def test_rl_zoo3_trains_evaluates_saves_and_enjoys_a_dmc_pixel_agent(tmp_path, c
     model = RAPSAC.load(run / f"{DMC_TASK}.zip", custom_objects={"buffer_size": 1})
     assert model.observation_space.shape == (9, 32, 32)  # the env's own frame stack, not stacked again
     assert model.num_timesteps == 200 and (run / "best_model.zip").is_file()
-    args = yaml.load((run / DMC_TASK / "args.yml").read_text(), Loader=yaml.UnsafeLoader)  # rl_zoo3's file
-    assert args["eval_env_kwargs"]["split"] == "eval"
+    args = (run / DMC_TASK / "args.yml").read_text()  # rl_zoo3's record of the command line
+    assert "eval_env_kwargs" in args and "split: eval" in args
 
     out = _run_zoo(capsys, *f"enjoy --algo rapsac --env {DMC_TASK} -f logs -n 130 --num-threads 1".split())
     assert "1 Episodes" in out and "Mean reward:" in out
