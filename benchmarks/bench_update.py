@@ -6,7 +6,7 @@ Variants, all on the same buffer stream (random 3x84x84 frames stacked to 9x84x8
 - ``PixelSAC``: the same pixel SAC as RAPSAC with the RAP loss switched off (paper encoder)
 - ``RAPSAC``: the paper's encoder, RAP loss on
 - ``... naive``: RAPSAC before the update-path work: Adam looping over tensors (``fused=False``)
-  and the encoder in the default NCHW memory format
+  and the encoder in the default NCHW memory format (its input too)
 - ``bf16`` variants: ``mixed_precision=True`` (autocast to bfloat16; fp32 stays the reference)
 - ``joint``: ``aux_update="joint"`` (one backward of critic + RAP loss instead of Algorithm 1's
   separate encoder step, which costs a second backward pass through the encoder)
@@ -34,7 +34,7 @@ class NCHWPixelEncoder(PixelEncoder):
         self.convs.to(memory_format=torch.contiguous_format)
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.head(self.convs(observations))
+        return self.head(self.convs(observations.contiguous()))
 
 
 def variants(env: ImageSpaces, buffer: int) -> dict:

@@ -12,10 +12,11 @@ class MICoSAC(MetricSAC):
     "shift MICo" regression of Eq. 7 over all pairs of the batch, online distance against the
     target encoder. See :class:`MetricSAC` for the SAC part and :class:`MICoObjective` for the loss.
 
-    MICo's agents put ``(1 - w) * L_TD + w * L_MICo`` through one optimiser. :class:`MetricSAC`
-    gives the auxiliary loss an Adam step of its own, and Adam ignores a constant factor on its
-    loss (up to its eps): as MICo's loss is the objective's only one, ``mico_weight`` changes
-    little there (0 switches the loss off).
+    MICo's agents put ``(1 - w) * L_TD + w * L_MICo`` through one optimiser: that is
+    ``aux_update="joint"``. With the default ``aux_update="separate"`` (RAP's Algorithm 1) the
+    auxiliary loss gets an Adam step of its own, and Adam ignores a constant factor on its loss
+    (up to its eps): as MICo's loss is the objective's only one, ``mico_weight`` then changes
+    little (0 switches the loss off).
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
