@@ -120,3 +120,32 @@ def test_rap_objective_trains_encoder_output_and_heads():
 def test_rap_objective_rejects_unknown_next_state_distance():
     with pytest.raises(ValueError, match="next_state_distance"):
         RAPObjective(3, 2, next_state_distance="l2")
+
+
+def test_residual_dynamics_head_predicts_the_embedding_plus_a_change():
+    from sb3_rap.nn.heads import DynamicsHead
+
+    torch.manual_seed(0)
+    head = DynamicsHead(4, 2, hidden=8, residual=True)
+    z, a = torch.randn(3, 4), torch.rand(3, 2)
+    mu, sigma = head(z, a)
+    plain_mu, plain_sigma = DynamicsHead.__mro__[1].forward(head, torch.cat([z, a], -1))
+    torch.testing.assert_close(mu, z + plain_mu)
+    torch.testing.assert_close(sigma, plain_sigma)
+
+
+def test_residual_dynamics_keeps_the_first_rap_targets_small():
+    """At initialisation, embeddings of LayerNorm size (||z||^2 ~ n) against a dynamics head that
+    predicts ~0 give (d - gamma d')^2 ~ (2n)^2; predicting "no change" gives ((1 - gamma) d)^2."""
+    torch.manual_seed(0)
+    n = 100
+    z = torch.randn(64, n)
+    batch = MetricBatch(z=z, z_next=z + 0.01 * torch.randn(64, n), z_target=None, actions=torch.zeros(64, 2),
+                        rewards=torch.rand(64, 1), dones=torch.zeros(64, 1), gamma=0.99)
+    losses = {}
+    for residual in (False, True):
+        torch.manual_seed(1)
+        _, logs = RAPObjective(n, 2, residual_dynamics=residual)(batch)
+        losses[residual] = logs["rap_loss"].item()
+    assert losses[False] > 1e7  # ~ (2n)^4
+    assert losses[True] < 1e-3 * losses[False]

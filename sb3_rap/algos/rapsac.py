@@ -44,6 +44,12 @@ class RAPSAC(MetricSAC):
     :param rap_huber: smooth-L1 RAP loss instead of squared (preset)
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
+    :param residual_dynamics: the dynamics head predicts the change of the embedding,
+        ``mu_P = z + MLP(z, a)`` (default). The paper only says the head outputs a Gaussian over the
+        next embedding; a plain MLP (False) starts by predicting ~0, so the first RAP targets are
+        ``(d - gamma * d(0, 0))^2 ~ (2n)^2`` instead of ``((1 - gamma) d)^2``, and in the first 50
+        updates the encoder's normalised Adam steps kill ~90% of its conv units (measured at 48x48;
+        docs/ARCHITECTURE.md). Starting from "no change" avoids that.
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -65,6 +71,7 @@ class RAPSAC(MetricSAC):
         rap_huber: Optional[bool] = None,
         reward_sigma_bounds: Optional[tuple[float, float]] = None,
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        residual_dynamics: bool = True,
         head_hidden: int = 512,
         critic_loss: Optional[str] = None,
         max_grad_norm: Optional[float] = None,
@@ -89,6 +96,7 @@ class RAPSAC(MetricSAC):
         self.reward_correction = reward_correction
         self.learned_dynamics = learned_dynamics
         self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
+        self.residual_dynamics = residual_dynamics
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -113,4 +121,5 @@ class RAPSAC(MetricSAC):
             hidden=self.head_hidden,
             reward_sigma_bounds=self.reward_sigma_bounds,
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,
+            residual_dynamics=self.residual_dynamics,
         )

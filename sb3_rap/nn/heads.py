@@ -38,12 +38,27 @@ class RewardHead(GaussianHead):
 
 
 class DynamicsHead(GaussianHead):
-    """P_eta(z, a) = (mu_P, sigma_P): diagonal Gaussian over the next embedding."""
+    """P_eta(z, a) = (mu_P, sigma_P): diagonal Gaussian over the next embedding.
+
+    :param features_dim: embedding size n
+    :param action_dim: action size |A|
+    :param hidden: hidden width
+    :param sigma_bounds: (sigma_min, sigma_max)
+    :param residual: predict the change of the embedding, ``mu_P = z + MLP(z, a)``, so that the
+        untrained model says "no change" instead of "0"
+    """
 
     def __init__(
-        self, features_dim: int, action_dim: int, hidden: int = 512, sigma_bounds: tuple[float, float] = (1e-4, 10.0)
+        self,
+        features_dim: int,
+        action_dim: int,
+        hidden: int = 512,
+        sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        residual: bool = False,
     ):
         super().__init__(features_dim + action_dim, features_dim, hidden, sigma_bounds)
+        self.residual = residual
 
     def forward(self, z: Tensor, actions: Tensor) -> tuple[Tensor, Tensor]:  # type: ignore[override]
-        return super().forward(torch.cat([z, actions.to(z.dtype)], dim=-1))
+        mu, sigma = super().forward(torch.cat([z, actions.to(z.dtype)], dim=-1))
+        return (z.float() + mu if self.residual else mu), sigma

@@ -35,6 +35,7 @@ class RAPObjective(AuxiliaryObjective):
     :param hidden: width of the heads
     :param reward_sigma_bounds: (min, max) of the reward std
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
+    :param residual_dynamics: the dynamics mean is ``z + MLP(z, a)`` (see ``RAPSAC``)
     """
 
     def __init__(
@@ -52,6 +53,7 @@ class RAPObjective(AuxiliaryObjective):
         hidden: int = 512,
         reward_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        residual_dynamics: bool = True,
     ) -> None:
         super().__init__()
         if next_state_distance not in NEXT_STATE_DISTANCES:
@@ -61,7 +63,7 @@ class RAPObjective(AuxiliaryObjective):
         self.reward_correction, self.learned_dynamics = reward_correction, learned_dynamics
         self.next_state_distance, self.huber = next_state_distance, huber
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
-        self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds)
+        self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics)
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
