@@ -33,6 +33,9 @@ test-fast: install
 
 bench: install
 	$(BIN)/python benchmarks/bench_update.py
+	$(BIN)/python benchmarks/bench_algos.py
+	$(BIN)/python benchmarks/bench_buffer.py
+	$(BIN)/python benchmarks/bench_envs.py
 
 clean:
 	rm -rf $(VENV) *.egg-info
