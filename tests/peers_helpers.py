@@ -6,11 +6,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
-import numpy as np
-import pytest
-import torch
-from gymnasium.wrappers import AddRenderObservation, TimeLimit, TransformObservation
+from gymnasium.wrappers import TimeLimit
 
+import sb3_rap.envs  # noqa: F401  (registers the env ids)
 from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MICoSAC, PixelSAC
 
 # Every algorithm of the comparison, RAP first; PixelSAC is the no-auxiliary-loss baseline.
@@ -39,32 +37,12 @@ def tiny_kwargs(algo: type, pixels: bool = True, **overrides) -> dict:
 
 
 def make_pixel_cartpole(size: int = 32, max_episode_steps: int = 100) -> gym.Env:
-    """dm_control cartpole-swingup rendered to a channel-first uint8 (3, size, size) image."""
-    import shimmy
-
-    gym.register_envs(shimmy)
-    env = gym.make(
-        "dm_control/cartpole-swingup-v0",
-        render_mode="rgb_array",
-        render_kwargs={"width": size, "height": size, "camera_id": 0},
-    )
-    quality = env.unwrapped._env.physics.model.vis.quality
-    quality.shadowsize, quality.offsamples = 0, 0  # ~6x faster CPU rendering; fine for tests
-    env = AddRenderObservation(env, render_only=True)
-    space = gym.spaces.Box(0, 255, (3, size, size), np.uint8)
-    env = TransformObservation(env, lambda obs: np.ascontiguousarray(obs.transpose(2, 0, 1)), space)
-    return TimeLimit(env, max_episode_steps)
+    """The package's distracted cartpole-swingup: real dm_control rendering, 3 stacked frames of
+    ``size x size`` (channel-first uint8), fast rendering, episodes of ``max_episode_steps`` agent steps."""
+    env = gym.make("DMC-cartpole-swingup-natural-v0", image_size=size, fast_render=True)
+    return TimeLimit(env.unwrapped, max_episode_steps)
 
 
 def make_pendulum() -> gym.Env:
     """The state-based task (MlpPolicy)."""
     return gym.make("Pendulum-v1")
-
-
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny networks on a shared 2-core machine run ~10x faster on one thread (no contention)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)

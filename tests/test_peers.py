@@ -13,8 +13,8 @@ from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MetricSAC, MICoSAC, PixelSAC
 from sb3_rap.objectives.dbc import DBCObjective
 from sb3_rap.objectives.mico import MICoObjective
 
-from peers_helpers import (  # noqa: F401  (one_torch_thread: autouse fixture)
-    ALGOS, PEERS, make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs,
+from peers_helpers import (
+    ALGOS, PEERS, make_pendulum, make_pixel_cartpole, tiny_kwargs,
 )
 
 # The only methods a peer may define: its objective factory, its augmentation, its constructor.

@@ -8,7 +8,7 @@ import torch.nn.functional as F
 from sb3_rap import DrQSAC
 from sb3_rap.nn.augment import random_shift, shift
 
-from peers_helpers import make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs  # noqa: F401
+from peers_helpers import make_pendulum, make_pixel_cartpole, tiny_kwargs
 
 IMAGE = torch.arange(16, dtype=torch.uint8).reshape(1, 1, 4, 4)
 # [[ 0,  1,  2,  3],

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from peers_helpers import (  # noqa: F401  (one_torch_thread: autouse fixture)
-    ALGOS, make_pendulum, make_pixel_cartpole, one_torch_thread, tiny_kwargs,
+from peers_helpers import (
+    ALGOS, make_pendulum, make_pixel_cartpole, tiny_kwargs,
 )
 
 

@@ -2,7 +2,6 @@
 from collections import defaultdict
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch

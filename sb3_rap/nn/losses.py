@@ -1,7 +1,6 @@
 """Loss functions on tensors (pure: no networks, no state)."""
 from __future__ import annotations
 
-import torch
 import torch.nn.functional as F
 from torch import Tensor
 
