@@ -4,26 +4,12 @@ reward head's sigma, the dynamics head's error, and how often the value bound
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from torch import Tensor
 
 from sb3_rap.callbacks.schedule import StepSchedule
-from sb3_rap.nn.distances import mico_distance, rap_distance
-from sb3_rap.objectives.dbc import DBCObjective
-from sb3_rap.objectives.mico import MICoObjective
-from sb3_rap.objectives.rap import RAPObjective
-
-# Each method's learned distance between pair members (i, j), as its loss uses it:
-# arguments are the objective, phi(s), phi_bar(s) and the partner indices j.
-DISTANCES: dict[type, Callable[..., Tensor]] = {
-    RAPObjective: lambda obj, z, z_bar, j: rap_distance(z, z[j], obj.angle_weight),  # Def. 5.4
-    MICoObjective: lambda obj, z, z_bar, j: mico_distance(z, z_bar[j], obj.beta),  # online vs target
-    DBCObjective: lambda obj, z, z_bar, j: (z - z[j]).abs().sum(-1),  # DBC's L1 distance
-}
-
+from sb3_rap.objectives.base import AuxiliaryObjective
 
 def bound_violation_rate(value_gaps: Tensor, distances: Tensor) -> float:
     """:param value_gaps: ``|V(s_i) - V(s_j)|`` per pair
@@ -32,17 +18,19 @@ def bound_violation_rate(value_gaps: Tensor, distances: Tensor) -> float:
     return float((value_gaps > distances).float().mean())
 
 
-def learned_distance(model) -> Callable[..., Tensor]:
-    """:param model: a metric method
-    :return: its entry of :data:`DISTANCES`
-    :raises ValueError: for a model without a RAP, MICo or DBC objective"""
+def has_learned_distance(model) -> bool:
+    """:return: whether ``model``'s objective learns a distance (RAP, MICo, DBC; not DrQ or pixel SAC)"""
     objective = getattr(model, "objective", None)
-    if type(objective) not in DISTANCES:
+    return objective is not None and type(objective).distance is not AuxiliaryObjective.distance
+
+
+def require_learned_distance(model) -> None:
+    """:raises ValueError: for a model without a learned distance"""
+    if not has_learned_distance(model):
         raise ValueError(
             f"metric diagnostics need RAPSAC, MICoSAC or DBCSAC (a learned metric); {type(model).__name__} "
-            f"has objective {type(objective).__name__}"
+            f"has objective {type(getattr(model, 'objective', None)).__name__}"
         )
-    return DISTANCES[type(objective)]
 
 
 def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Tensor) -> dict[str, float]:
@@ -58,13 +46,13 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
     :return: ``distance_{mean,std,min,max}``, ``value_gap_mean``, ``bound_violation_rate``, and
         ``reward_sigma_mean`` / ``dynamics_mse`` where the objective has those heads
     """
-    distance = learned_distance(model)
+    require_learned_distance(model)
     objective, policy = model.objective, model.policy
     with th.no_grad():
-        z = policy.extract_features(observations, policy.encoder).float()
-        z_bar = policy.extract_features(observations, policy.encoder_target).float()
+        z = policy.embed(observations).float()
+        z_bar = policy.embed(observations, target=True).float()
         j = th.randperm(z.shape[0], device=z.device)
-        d = distance(objective, z, z_bar, j).float()
+        d = objective.distance(z, (z_bar if objective.needs_target_embedding else z)[j]).float()
         pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
         q = th.min(th.cat(policy.q_values(policy.critic, z, pi_actions), 1), 1)[0]
         alpha = (
@@ -105,7 +93,7 @@ class MetricDiagnosticsCallback(BaseCallback):
         self.last: dict[str, float] = {}
 
     def _init_callback(self) -> None:
-        learned_distance(self.model)
+        require_learned_distance(self.model)
 
     def _on_training_start(self) -> None:
         self.schedule.start(self.num_timesteps)

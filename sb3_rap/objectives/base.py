@@ -38,6 +38,11 @@ class AuxiliaryObjective(nn.Module):
 
     needs_target_embedding: bool = False
 
+    def distance(self, x: Tensor, y: Tensor) -> Tensor:
+        """The learned distance d(x, y) between embeddings that the loss regresses (the second
+        argument from the target encoder when ``needs_target_embedding``); None-objectives have none."""
+        raise NotImplementedError(f"{type(self).__name__} learns no distance")
+
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:  # pragma: no cover - interface
         raise NotImplementedError
 

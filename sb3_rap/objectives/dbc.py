@@ -53,6 +53,9 @@ class DBCObjective(AuxiliaryObjective):
             nn.Linear(features_dim, hidden), nn.LayerNorm(hidden), nn.ReLU(), nn.Linear(hidden, 1)
         )
 
+    def distance(self, x: Tensor, y: Tensor) -> Tensor:
+        return (x.float() - y.float()).abs().sum(-1)  # DBC's L1 distance
+
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
         mu_p, sigma_p = self.dynamics_head(z, batch.actions)
@@ -62,7 +65,7 @@ class DBCObjective(AuxiliaryObjective):
 
         j = random_pairs(z.shape[0], z.device)
         # DBC Eq. 4: ||z_i - z_j||_1 against |r_i - r_j| + gamma * W2, the target without gradient
-        z_dist = (z.float() - z[j].float()).abs().sum(-1)
+        z_dist = self.distance(z, z[j])
         r = batch.rewards.float().reshape(-1)
         mu, sigma = mu_p.detach(), sigma_p.detach()
         target = (r - r[j]).abs() + batch.gamma * gaussian_w2(mu, sigma, mu[j], sigma[j])

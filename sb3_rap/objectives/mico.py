@@ -31,14 +31,17 @@ class MICoObjective(AuxiliaryObjective):
         super().__init__()
         self.mico_weight, self.beta = mico_weight, beta
 
+    def distance(self, x: Tensor, y: Tensor) -> Tensor:
+        return mico_distance(x, y, self.beta)  # MICo's U, y from the target encoder
+
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         assert batch.z_target is not None, "MICo needs phi_bar(s): needs_target_embedding is set"
         # (B, 1, n) against (1, B, n): U of every pair (i, j)
-        online = mico_distance(batch.z[:, None], batch.z_target[None], self.beta)
+        online = self.distance(batch.z[:, None], batch.z_target[None])
         r = batch.rewards.float().reshape(-1)
         z_next = batch.z_next.detach()
         # RAP paper Eq. 7: target |r_i - r_j| + gamma * U(phi_bar(s'_i), phi_bar(s'_j)), stop-gradient
-        next_distance = mico_distance(z_next[:, None], z_next[None], self.beta)
+        next_distance = self.distance(z_next[:, None], z_next[None])
         target = (r[:, None] - r[None]).abs() + batch.gamma * next_distance
         loss = F.smooth_l1_loss(online, target.detach())
         logs = {"mico_loss": loss.detach(), "embedding_distance": online.detach().mean()}

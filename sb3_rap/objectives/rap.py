@@ -65,6 +65,9 @@ class RAPObjective(AuxiliaryObjective):
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
         self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics)
 
+    def distance(self, x: Tensor, y: Tensor) -> Tensor:
+        return rap_distance(x, y, self.angle_weight)  # Def. 5.4
+
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
         mu_r, sigma_r = self.reward_head(z)
@@ -73,13 +76,13 @@ class RAPObjective(AuxiliaryObjective):
         dynamics_loss = gaussian_nll(batch.z_next, mu_p, sigma_p)
 
         j = random_pairs(z.shape[0], z.device)
-        d = rap_distance(z, z[j], self.angle_weight)
+        d = self.distance(z, z[j])
         if not self.learned_dynamics:
-            d_next = rap_distance(batch.z_next, batch.z_next[j], self.angle_weight)
+            d_next = self.distance(batch.z_next, batch.z_next[j])
         elif self.next_state_distance == "w2":
             d_next = per_dim_gaussian_w2(mu_p, sigma_p, mu_p[j], sigma_p[j])
         else:
-            d_next = rap_distance(mu_p, mu_p[j], self.angle_weight)
+            d_next = self.distance(mu_p, mu_p[j])
         r, s = batch.rewards.squeeze(-1), sigma_r.squeeze(-1)
         loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
 
