@@ -71,7 +71,7 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
         if hasattr(objective, "reward_head"):
             logs["reward_sigma_mean"] = float(objective.reward_head(z)[1].mean())
         if hasattr(objective, "dynamics_head"):
-            z_next = policy.extract_features(next_observations, policy.encoder_target).float()
+            z_next = policy.embed(next_observations, target=True).float()
             mu_next = objective.dynamics_head(z, actions)[0]
             logs["dynamics_mse"] = float((mu_next - z_next).pow(2).mean())
     return logs

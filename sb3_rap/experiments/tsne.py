@@ -67,7 +67,7 @@ def encode(model, observations: np.ndarray, backgrounds: list[str]) -> Latents:
     with th.no_grad():
         for start in range(0, len(observations), ENCODE_BATCH):
             obs, _ = policy.obs_to_tensor(observations[start : start + ENCODE_BATCH])
-            z = policy.extract_features(obs, policy.encoder)
+            z = policy.embed(obs)
             actions = policy.actor(obs, deterministic=True)
             q_values.append(th.min(th.cat(policy.q_values(policy.critic, z, actions), 1), 1)[0].cpu().numpy())
             embeddings.append(z.float().cpu().numpy())

@@ -21,7 +21,6 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.metrics.mdp import FiniteMDP
 from sb3_rap.metrics.rap import rap_metric
-from sb3_rap.nn.distances import rap_distance
 from sb3_rap.nn.encoders import VectorEncoder
 from sb3_rap.objectives.base import MetricBatch
 from sb3_rap.objectives.rap import RAPObjective
@@ -70,21 +69,20 @@ def compare_to_exact(
         or any callable mapping a batch of observations (tensor) to embeddings
     :param observations: observation of state s at row s, (S, ...)
     :param mdp: the MDP the observations render, for V^pi and the default exact metric
-    :param distance: embedding distance; None for a model with an ``angle_weight`` (RAPSAC), which
-        uses ``rap_distance(x, y, model.angle_weight)``
+    :param distance: embedding distance; None for a metric method (RAPSAC, MICoSAC, DBCSAC), which
+        uses its objective's ``distance`` (RAPSAC: ``rap_distance(x, y, model.angle_weight)``)
     :param exact: the exact distance matrix to compare with; exact RAP (``rap_metric``) by default
     """
     if len(observations) != mdp.n_states:
         raise ValueError(f"need one observation per state ({mdp.n_states}), got {len(observations)}")
     if distance is None:
-        if not hasattr(model, "angle_weight"):
+        if getattr(model, "objective", None) is None:
             raise ValueError("pass distance=..., the embedding distance the model was trained with")
-        k = model.angle_weight
-        distance = lambda x, y: rap_distance(x, y, k)  # noqa: E731
+        distance = model.objective.distance
     with torch.no_grad():
         if hasattr(model, "policy"):
             obs = torch.as_tensor(observations, device=model.device)
-            z = model.policy.extract_features(obs, model.policy.encoder)
+            z = model.policy.embed(obs)
         else:
             z = model(torch.as_tensor(observations))
     learned = pairwise_distances(z, distance)
