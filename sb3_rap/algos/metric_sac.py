@@ -264,50 +264,68 @@ class MetricSAC(SAC):
 
     def _gradient_step(self, data: Any, logs: dict[str, list[th.Tensor]]) -> None:
         step = self._n_updates
-        discounts = data.discounts if getattr(data, "discounts", None) is not None else self.gamma
-        m = self.n_augmentations
         ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
-        needs_z_target = self.objective is not None and self.objective.needs_target_embedding
-
         with self._autocast():
-            obs = th.cat([self._augment(data.observations) for _ in range(m)]) if m > 1 else self._augment(data.observations)
-            next_obs = data.next_observations
-            next_obs = th.cat([self._augment(next_obs) for _ in range(m)]) if m > 1 else self._augment(next_obs)
-            z_all = self.policy.embed(obs)
-            with th.no_grad():
-                target_in = th.cat([next_obs, data.observations]) if needs_z_target else next_obs
-                z_target_all = self.policy.embed(target_in, target=True)
-                z_next_all = z_target_all[: next_obs.shape[0]]
-                # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
-                next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)
-                next_q = th.min(th.cat(self.policy.q_values(self.critic_target, z_next_all, next_actions), 1), 1, keepdim=True)[0]
-                next_q = (next_q - ent_coef * next_log_prob).view(m, -1, 1).mean(0)
-                target_q = data.rewards + (1 - data.dones) * discounts * next_q
+            z, critic_loss, aux_loss = self._losses(data, ent_coef, logs)
+        self._critic_and_objective_step(critic_loss, aux_loss)
 
-            current_q = self.policy.q_values(self.critic, z_all, data.actions.repeat(m, 1))
-            target_rep = target_q.repeat(m, 1)
-            loss_fn = F.smooth_l1_loss if self.critic_loss == "huber" else F.mse_loss
-            critic_loss = sum(loss_fn(q, target_rep) for q in current_q)
-            batch_size = data.rewards.shape[0]
-            z = z_all[:batch_size]
-            aux_loss = None
-            if self.objective is not None:
-                batch = MetricBatch(
-                    z=z,
-                    z_next=z_next_all[:batch_size],
-                    z_target=z_target_all[next_obs.shape[0] :] if needs_z_target else None,
-                    actions=data.actions,
-                    rewards=data.rewards,
-                    dones=data.dones,
-                    gamma=self.gamma,
-                )
-                aux_loss, aux_logs = self.objective(batch)
-                for key, value in aux_logs.items():
-                    logs[key].append(value)
+        if step % self.actor_update_interval == 0:
+            self._actor_and_alpha_step(z.detach(), ent_coef, logs)
+        logs["ent_coef"].append(ent_coef.detach().reshape(()))
+
+        if step % self.target_update_interval == 0:
+            polyak_update(self._q_head_parameters(self.critic), self._q_head_parameters(self.critic_target), self.tau)
+            polyak_update(self.policy.encoder.parameters(), self.policy.encoder_target.parameters(), self.encoder_tau)
+
+    def _losses(
+        self, data: Any, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
+    ) -> tuple[th.Tensor, th.Tensor, Optional[th.Tensor]]:
+        """One encoder pass with gradient (M augmented copies of s), one target pass without (K copies
+        of s', and s when the objective needs phi_bar(s)); :return: phi(s) of the first copy, the critic
+        loss and the objective's loss (None without an objective)."""
+        m, batch_size = self.n_augmentations, data.rewards.shape[0]
+        discounts = data.discounts if getattr(data, "discounts", None) is not None else self.gamma
+        needs_z_target = self.objective is not None and self.objective.needs_target_embedding
+        z_all = self.policy.embed(self._augmented(data.observations))
+        with th.no_grad():
+            next_obs = self._augmented(data.next_observations)
+            z_target_all = self.policy.embed(th.cat([next_obs, data.observations]) if needs_z_target else next_obs, True)
+            z_next_all = z_target_all[: next_obs.shape[0]]
+            # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
+            next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)
+            next_q = self.policy.min_q(self.critic_target, z_next_all, next_actions) - ent_coef * next_log_prob
+            target_q = data.rewards + (1 - data.dones) * discounts * next_q.view(m, -1, 1).mean(0)
+
+        loss_fn = F.smooth_l1_loss if self.critic_loss == "huber" else F.mse_loss
+        target_q = target_q.repeat(m, 1)
+        critic_loss = sum(loss_fn(q, target_q) for q in self.policy.q_values(self.critic, z_all, data.actions.repeat(m, 1)))
         logs["critic_loss"].append(critic_loss.detach())
+        z = z_all[:batch_size]
+        if self.objective is None:
+            return z, critic_loss, None
+        batch = MetricBatch(
+            z=z,
+            z_next=z_next_all[:batch_size],
+            z_target=z_target_all[next_obs.shape[0] :] if needs_z_target else None,
+            actions=data.actions,
+            rewards=data.rewards,
+            dones=data.dones,
+            gamma=self.gamma,
+        )
+        aux_loss, aux_logs = self.objective(batch)
+        for key, value in aux_logs.items():
+            logs[key].append(value)
+        return z, critic_loss, aux_loss
 
-        # "separate": two optimiser steps on one forward pass (Algorithm 1 steps 3 and 6-8), both gradients
-        # taken at the current parameters before either optimiser moves them. "joint": one backward of the sum.
+    def _augmented(self, observations: th.Tensor) -> th.Tensor:
+        if self.n_augmentations == 1:
+            return self._augment(observations)
+        return th.cat([self._augment(observations) for _ in range(self.n_augmentations)])
+
+    def _critic_and_objective_step(self, critic_loss: th.Tensor, aux_loss: Optional[th.Tensor]) -> None:
+        """"separate": two optimiser steps on one forward pass (Algorithm 1 steps 3 and 6-8), both
+        gradients taken at the current parameters before either optimiser moves them.
+        "joint": one backward of the sum through the critic's optimiser (and the heads')."""
         separate = aux_loss is not None and self.aux_update == "separate"
         if separate:
             aux_params = self._objective_parameters()
@@ -325,19 +343,10 @@ class MetricSAC(SAC):
         if self.objective_optimizer is not None:
             self.objective_optimizer.step()
 
-        if step % self.actor_update_interval == 0:
-            self._actor_and_alpha_step(z.detach(), ent_coef, logs)
-        logs["ent_coef"].append(ent_coef.detach().reshape(()))
-
-        if step % self.target_update_interval == 0:
-            polyak_update(self._q_head_parameters(self.critic), self._q_head_parameters(self.critic_target), self.tau)
-            polyak_update(self.policy.encoder.parameters(), self.policy.encoder_target.parameters(), self.encoder_tau)
-
     def _actor_and_alpha_step(self, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
         with self._autocast():
             actions_pi, log_prob = self.actor.action_log_prob_from_features(z)
-            q_pi = th.min(th.cat(self.policy.q_values(self.critic, z, actions_pi), 1), 1, keepdim=True)[0]
-            actor_loss = (ent_coef * log_prob - q_pi).mean()
+            actor_loss = (ent_coef * log_prob - self.policy.min_q(self.critic, z, actions_pi)).mean()
         self.actor.optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor.optimizer.step()

@@ -156,6 +156,11 @@ class MetricSACPolicy(SACPolicy):
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
 
+    @classmethod
+    def min_q(cls, critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Clipped double Q: the minimum over the Q-networks, (B, 1)."""
+        return th.min(th.cat(cls.q_values(critic, features, actions), dim=1), dim=1, keepdim=True)[0]
+
     def set_training_mode(self, mode: bool) -> None:
         super().set_training_mode(mode)
         self.encoder_target.train(False)

@@ -54,7 +54,7 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
         j = th.randperm(z.shape[0], device=z.device)
         d = objective.distance(z, (z_bar if objective.needs_target_embedding else z)[j]).float()
         pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
-        q = th.min(th.cat(policy.q_values(policy.critic, z, pi_actions), 1), 1)[0]
+        q = policy.min_q(policy.critic, z, pi_actions).reshape(-1)
         alpha = (
             th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else model.ent_coef_tensor
         )

@@ -69,7 +69,7 @@ def encode(model, observations: np.ndarray, backgrounds: list[str]) -> Latents:
             obs, _ = policy.obs_to_tensor(observations[start : start + ENCODE_BATCH])
             z = policy.embed(obs)
             actions = policy.actor(obs, deterministic=True)
-            q_values.append(th.min(th.cat(policy.q_values(policy.critic, z, actions), 1), 1)[0].cpu().numpy())
+            q_values.append(policy.min_q(policy.critic, z, actions).reshape(-1).cpu().numpy())
             embeddings.append(z.float().cpu().numpy())
     return Latents(np.concatenate(embeddings), np.concatenate(q_values), backgrounds)
 
