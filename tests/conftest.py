@@ -63,3 +63,16 @@ TINY_CNN_KWARGS = dict(
     net_arch=[32, 32],
     features_extractor_kwargs=dict(features_dim=8, channels=4),
 )
+
+
+def check_env_strictly(env: gym.Env) -> None:
+    """Gymnasium's and SB3's env checkers on ``env.unwrapped``, a checker warning counting as a failure."""
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env as gym_check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped)

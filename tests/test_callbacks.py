@@ -12,7 +12,7 @@ from peers_helpers import tiny_kwargs
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 
-from sb3_rap import DBCSAC, RAPSAC, MICoSAC, PixelSAC
+from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MICoSAC, PixelSAC
 from sb3_rap.callbacks import (
     DistractionEvalCallback,
     MetricDiagnosticsCallback,
@@ -117,6 +117,7 @@ def test_diagnostics_callback_logs_each_metric_method(algo):
     } <= set(logs)
     assert 0.0 <= logs["bound_violation_rate"] <= 1.0
     assert logs["distance_min"] <= logs["distance_mean"] <= logs["distance_max"]
+    assert {"effective_rank", "mean_cosine", "dimension_std"} <= set(logs)
     assert ("reward_sigma_mean" in logs) == (algo is RAPSAC)  # RAP's Gaussian reward head
     assert ("dynamics_mse" in logs) == (algo in (RAPSAC, DBCSAC))
     assert all(np.isfinite(v) for v in logs.values())
@@ -146,9 +147,22 @@ def test_diagnose_uses_the_distance_each_method_learns(algo):
     assert logs["distance_max"] == pytest.approx(float(d.max()), rel=1e-5)
 
 
-def test_diagnostics_refuse_a_method_without_learned_metric():
-    with pytest.raises(ValueError, match="RAPSAC, MICoSAC or DBCSAC"):
-        make_model(PixelSAC).learn(5, callback=MetricDiagnosticsCallback(log_freq=5))
+@pytest.mark.parametrize("algo", [PixelSAC, DrQSAC])
+def test_diagnostics_of_a_method_without_learned_metric_are_the_collapse_measures(algo):
+    model = make_model(algo)
+    callback = MetricDiagnosticsCallback(log_freq=15)
+    model.learn(40, callback=callback)
+    assert set(callback.last) == {"effective_rank", "mean_cosine", "dimension_std"}
+    assert 0.0 <= callback.last["effective_rank"] <= model.features_dim
+    assert -1.0 <= callback.last["mean_cosine"] <= 1.0
+
+
+def test_diagnostics_refuse_a_model_that_is_not_a_metric_sac():
+    from stable_baselines3 import SAC
+
+    model = SAC("MlpPolicy", "Pendulum-v1", learning_starts=5, buffer_size=100, device="cpu")
+    with pytest.raises(ValueError, match="need a MetricSAC"):
+        model.learn(10, callback=MetricDiagnosticsCallback(log_freq=5))
 
 
 def test_checkpoint_callback_keeps_one_complete_checkpoint_and_resumes(tmp_path):

@@ -7,13 +7,11 @@ import socket
 import sys
 import time
 import types
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from sb3_rap.envs.carla import WEATHERS, CarlaEnv, CarlaUnavailableError
@@ -220,10 +218,7 @@ def make(port, **kwargs):
 
 def test_registered_env_passes_both_checkers_against_the_fake_server(world, listening_port):
     env = gym.make("CARLA-Town04-v0", host="127.0.0.1", port=listening_port)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # a checker warning is a failure
-        gym_check_env(env.unwrapped)
-        sb3_check_env(env.unwrapped)
+    check_env_strictly(env)
     assert env.observation_space.shape == (9, 84, 420)
     assert env.get_wrapper_attr("action_repeat") == 8
     env.close()

@@ -4,13 +4,11 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from sb3_rap.envs.backgrounds import BACKGROUNDS, background_mask
@@ -37,10 +35,7 @@ def rollout(env, seed, steps, action_seed=0):
 @pytest.mark.parametrize("env_id", DMC_IDS)
 def test_registered_dmc_env_passes_both_checkers(env_id):
     env = gym.make(env_id, **SMALL)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # a checker warning is a failure
-        gym_check_env(env.unwrapped)
-        sb3_check_env(env.unwrapped)
+    check_env_strictly(env)
     domain, task = env.unwrapped.domain, env.unwrapped.task
     assert env.observation_space.shape == (9, 48, 48) and env.observation_space.dtype == np.uint8
     assert env.action_space.low.min() == -1 and env.action_space.high.max() == 1

@@ -4,13 +4,11 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 
@@ -19,10 +17,7 @@ pytestmark = pytest.mark.slow
 
 def test_registered_highway_env_passes_both_checkers():
     env = gym.make("Highway-pixels-v0")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # a checker warning is a failure
-        gym_check_env(env.unwrapped)
-        sb3_check_env(env.unwrapped)
+    check_env_strictly(env)
     assert env.observation_space.shape == (9, 84, 84)
     assert env.get_wrapper_attr("action_repeat") == 1
     base = env.unwrapped._env

@@ -1,14 +1,12 @@
 """Robosuite pixel envs: real robosuite, small images. Slow (a robosuite env takes seconds to build)."""
 from __future__ import annotations
 
-import warnings
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from sb3_rap.envs.registration import ROBOSUITE_TASKS, robosuite_id
@@ -30,10 +28,7 @@ def distracted_env(request):
 @pytest.mark.parametrize("distracted", [False, True])
 def test_registered_robosuite_env_passes_both_checkers(task, distracted):
     env = gym.make(robosuite_id(task, distracted), image_size=SIZE)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # a checker warning is a failure
-        gym_check_env(env.unwrapped)
-        sb3_check_env(env.unwrapped)
+    check_env_strictly(env)
     assert env.observation_space.shape == (9, SIZE, SIZE)
     assert env.action_space.shape == ((7,) if task == "Door" else (12,))  # OSC pose per arm (+ gripper)
     assert env.get_wrapper_attr("action_repeat") == 1

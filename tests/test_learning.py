@@ -1,39 +1,38 @@
-"""Real learning runs: RAPSAC from pixels on real dm_control, and a state-based sanity check."""
+"""Real training runs (mechanisms, not learning quality): RAPSAC on a state task and from pixels on real dm_control."""
 import math
 
 import gymnasium as gym
-import numpy as np
 import pytest
-from stable_baselines3.common.callbacks import EvalCallback
+import torch
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from sb3_rap import RAPSAC
+from sb3_rap.callbacks import MetricDiagnosticsCallback
 
 
-@pytest.mark.slow
-def test_rapsac_learns_pendulum_clearly_better_than_random():
-    def random_return():
-        env = gym.make("Pendulum-v1")
-        returns = []
-        for episode in range(5):
-            env.reset(seed=100 + episode)
-            env.action_space.seed(episode)
-            done, total = False, 0.0
-            while not done:
-                _, r, term, trunc, _ = env.step(env.action_space.sample())
-                total, done = total + r, term or trunc
-            returns.append(total)
-        return float(np.mean(returns))
-
-    model = RAPSAC("MlpPolicy", "Pendulum-v1", learning_rate=1e-3, learning_starts=500, seed=0,
-                   policy_kwargs=dict(net_arch=[256, 256]), device="cpu")
-    eval_cb = EvalCallback(Monitor(gym.make("Pendulum-v1")), eval_freq=1000, n_eval_episodes=5, verbose=0)
-    model.learn(3000, callback=eval_cb)
-    baseline = random_return()
-    assert baseline < -1000
-    assert eval_cb.best_mean_reward > -600, (eval_cb.best_mean_reward, baseline)
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("mixed_precision", [False, True])
+def test_rapsac_state_run_keeps_finite_losses_and_a_spread_embedding(threads, mixed_precision):
+    """A short fixed run: losses finite, and phi(s) still spread in many directions (no collapse by
+    the direction diagnostics). How well it learns is the learning benchmark's question
+    (benchmarks/bench_learning.py), not a test's."""
+    torch.set_num_threads(threads)
+    try:
+        model = RAPSAC("MlpPolicy", "Pendulum-v1", learning_rate=1e-3, learning_starts=200, batch_size=64, seed=0,
+                       mixed_precision=mixed_precision, policy_kwargs=dict(net_arch=[64, 64]), device="cpu")
+        callback = MetricDiagnosticsCallback(log_freq=200, batch_size=256)
+        model.learn(800, callback=callback)
+    finally:
+        torch.set_num_threads(1)
+    for key in ("train/rap_loss", "train/reward_loss", "train/dynamics_loss", "train/critic_loss", "train/actor_loss"):
+        assert math.isfinite(model.logger.name_to_value[key]), key
+    logs = callback.last
+    # seen: effective rank 14-15 of 100, dimension std ~0.33, mean cosine ~0.9 (1 would be one direction)
+    assert logs["effective_rank"] > 4.0, logs
+    assert logs["dimension_std"] > 0.1, logs
+    assert logs["mean_cosine"] < 0.99, logs
 
 
 @pytest.mark.slow
@@ -43,7 +42,9 @@ def test_rapsac_short_run_from_pixels_on_distracted_dmc(tmp_path):
     assert env.observation_space.shape == (9, 48, 48)
     model = RAPSAC("CnnPolicy", env, buffer_size=2000, learning_starts=100, batch_size=32, seed=0, device="cpu",
                    policy_kwargs=dict(net_arch=[64, 64], features_extractor_kwargs=dict(features_dim=32, channels=16)))
-    model.learn(300)
+    callback = MetricDiagnosticsCallback(log_freq=100)
+    model.learn(300, callback=callback)
+    assert callback.last["effective_rank"] > 1.5 and callback.last["mean_cosine"] < 0.999, callback.last
     for key in ("train/rap_loss", "train/reward_loss", "train/dynamics_loss", "train/critic_loss"):
         assert math.isfinite(model.logger.name_to_value[key]), key
     model.save(tmp_path / "rapsac_cartpole")

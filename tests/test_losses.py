@@ -56,7 +56,7 @@ def _objective_batch(n=4, features=3, action_dim=2):
     return MetricBatch(
         z=z,
         z_next=torch.randn(n, features, generator=g),
-        z_target=None,
+        z_target=torch.randn(n, features, generator=g),
         actions=torch.rand(n, action_dim, generator=g) * 2 - 1,
         rewards=torch.randn(n, 1, generator=g),
         dones=torch.zeros(n, 1),
@@ -71,6 +71,8 @@ def _objective_batch(n=4, features=3, action_dim=2):
         {"reward_correction": False},
         {"learned_dynamics": False},
         {"next_state_distance": "w2", "huber": True, "angle_weight": 1e-6},
+        {"next_state_encoder": "target"},
+        {"next_state_encoder": "target", "next_state_distance": "w2"},
     ],
 )
 def test_rap_objective_matches_its_equations(monkeypatch, options):
@@ -84,14 +86,17 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     k = options.get("angle_weight", 1e-5)
     mu_r, s_r = objective.reward_head(batch.z)
     mu_p, s_p = objective.dynamics_head(batch.z, batch.actions)
+    # the next-state term's prediction: from phi(s), or from phi_bar(s) with next_state_encoder="target"
+    source = batch.z_target if options.get("next_state_encoder") == "target" else batch.z
+    mu_n, s_n = objective.dynamics_head(source, batch.actions)
     r = batch.rewards[:, 0]
     s = s_r[:, 0] if options.get("reward_correction", True) else torch.zeros(4)
     if not options.get("learned_dynamics", True):
         d_next = torch.stack([rap_distance(batch.z_next[i], batch.z_next[perm[i]], k) for i in range(4)])
     elif options.get("next_state_distance") == "w2":
-        d_next = torch.stack([per_dim_gaussian_w2(mu_p[i], s_p[i], mu_p[perm[i]], s_p[perm[i]]) for i in range(4)])
+        d_next = torch.stack([per_dim_gaussian_w2(mu_n[i], s_n[i], mu_n[perm[i]], s_n[perm[i]]) for i in range(4)])
     else:
-        d_next = torch.stack([rap_distance(mu_p[i], mu_p[perm[i]], k) for i in range(4)])
+        d_next = torch.stack([rap_distance(mu_n[i], mu_n[perm[i]], k) for i in range(4)])
     d = torch.stack([rap_distance(batch.z[i], batch.z[perm[i]], k) for i in range(4)])
     lhs = (d - 0.9 * d_next) ** 2
     target = (r - r[perm]) ** 2 - s**2 - s[perm] ** 2
@@ -120,6 +125,22 @@ def test_rap_objective_trains_encoder_output_and_heads():
 def test_rap_objective_rejects_unknown_next_state_distance():
     with pytest.raises(ValueError, match="next_state_distance"):
         RAPObjective(3, 2, next_state_distance="l2")
+    with pytest.raises(ValueError, match="next_state_encoder"):
+        RAPObjective(3, 2, next_state_encoder="both")
+
+
+@pytest.mark.parametrize("next_state_encoder", ["online", "target"])
+def test_next_state_term_is_a_target_without_gradient(next_state_encoder):
+    """With only the RAP term, the dynamics head (inside the target) gets no gradient, and the
+    embedding only through d(z_i, z_j); the target variant reads phi_bar(s) and asks for it."""
+    objective = RAPObjective(3, 2, hidden=8, dynamics_coef=0.0, reward_coef=0.0, next_state_encoder=next_state_encoder)
+    assert objective.needs_target_embedding == (next_state_encoder == "target")
+    assert not objective.distance_to_target
+    batch = _objective_batch()
+    total, _ = objective(batch)
+    total.backward()
+    assert all(p.grad is None or torch.count_nonzero(p.grad) == 0 for p in objective.dynamics_head.parameters())
+    assert torch.count_nonzero(batch.z.grad) > 0
 
 
 def test_residual_dynamics_head_predicts_the_embedding_plus_a_change():

@@ -62,7 +62,7 @@ def swap_pairs(monkeypatch):
 
 def test_dbc_losses_by_hand(swap_pairs):
     z = torch.tensor([[1.0, 2.0], [0.0, 4.0]], requires_grad=True)
-    objective = _objective(bisim_coef=0.5, dynamics_coef=0.1, reward_coef=0.01)
+    objective = _objective(bisim_coef=0.5, dynamics_coef=0.1, reward_coef=0.01, per_dimension=False)
     total, logs = objective(_batch(z))
     # bisim: ||z_0 - z_1||_1 = 1 + 2 = 3 for both pairs;
     # W2 = sqrt(|mu_0 - mu_1|^2 + |sigma_0 - sigma_1|^2) = sqrt(3^2 + 4^2) = 5;
@@ -78,6 +78,22 @@ def test_dbc_losses_by_hand(swap_pairs):
     assert total.item() == pytest.approx(0.5 * 2.25 + 0.1 * dynamics + 0.01 * 1.625, abs=1e-6)
 
 
+def test_dbc_per_dimension_loss_by_hand(swap_pairs):
+    """The released code's form (default): each dimension regressed on its own."""
+    z = torch.tensor([[1.0, 2.0], [0.0, 4.0]], requires_grad=True)
+    objective = _objective(bisim_coef=1.0, dynamics_coef=0.0, reward_coef=0.0)
+    total, logs = objective(_batch(z))
+    # smooth-L1 per dimension of z_0 - z_1 = (1, -2): (|1| - 0.5, |2| - 0.5) = (0.5, 1.5)
+    # per-dimension W2: (sqrt(3^2 + 0^2), sqrt(0^2 + 4^2)) = (3, 4)
+    # targets: |1 - 0.5| + 0.2 * (3, 4) = (1.1, 1.3); loss = ((0.5 - 1.1)^2 + (1.5 - 1.3)^2) / 2 = 0.2
+    assert logs["bisim_loss"].item() == pytest.approx(0.2, abs=1e-6)
+    assert total.item() == pytest.approx(0.2, abs=1e-6)
+    assert logs["embedding_distance"].item() == pytest.approx(1.0)  # mean of (0.5, 1.5)
+    total.backward()
+    # d loss / d z_0 per dimension: (2 * (0.5 - 1.1) * 1, 2 * (1.5 - 1.3) * -1) / 2 per pair, two pairs alike
+    torch.testing.assert_close(z.grad, torch.tensor([[-0.6 - 0.6, -0.2 - 0.2], [1.2, 0.4]]) / 2)
+
+
 def test_dbc_reward_decoder_reads_a_sample_of_the_predicted_next_embedding(swap_pairs):
     objective = _objective()
     torch.manual_seed(3)
@@ -91,7 +107,7 @@ def test_dbc_reward_decoder_reads_a_sample_of_the_predicted_next_embedding(swap_
 def test_dbc_bisim_target_is_stop_gradient(swap_pairs):
     # With only the bisimulation loss, the dynamics model (inside the target) gets no gradient.
     z = torch.tensor([[1.0, 2.0], [0.0, 4.0]], requires_grad=True)
-    objective = _objective(dynamics_coef=0.0, reward_coef=0.0)
+    objective = _objective(dynamics_coef=0.0, reward_coef=0.0, per_dimension=False)
     total, _ = objective(_batch(z))
     total.backward()
     mu_grad = objective.dynamics_head.mu.grad

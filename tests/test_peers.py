@@ -24,7 +24,8 @@ ALLOWED_METHODS = {"__init__", "_make_objective", "_augment"}
 OPTIONS = {
     MICoSAC: dict(mico_weight=0.3, beta=0.2),
     DBCSAC: dict(
-        bisim_coef=0.4, dynamics_coef=0.1, reward_coef=0.2, dynamics_sigma_bounds=(1e-3, 5.0), head_hidden=24
+        bisim_coef=0.4, dynamics_coef=0.1, reward_coef=0.2, dynamics_sigma_bounds=(1e-3, 5.0), head_hidden=24,
+        per_dimension=False,
     ),
     DrQSAC: dict(image_pad=2, n_augmentations=3),
     PixelSAC: dict(),

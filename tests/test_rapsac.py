@@ -124,9 +124,10 @@ def test_rap_loss_changes_encoder_and_heads():
     data = model.replay_buffer.sample(16)
     z = model.policy.extract_features(data.observations, model.policy.encoder)
     z_next = model.policy.extract_features(data.next_observations, model.policy.encoder_target).detach()
+    z_target = model.policy.extract_features(data.observations, model.policy.encoder_target).detach()
     from sb3_rap.objectives.base import MetricBatch
 
-    batch = MetricBatch(z, z_next, None, data.actions, data.rewards, data.dones, model.gamma)
+    batch = MetricBatch(z, z_next, z_target, data.actions, data.rewards, data.dones, model.gamma)
     encoder_before = params_of(model.policy.encoder)
     heads_before = params_of(model.objective)
     loss, _ = model.objective(batch)
@@ -198,6 +199,18 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
     assert (loaded.angle_weight, loaded.next_state_distance, loaded.rap_huber) == (1e-6, "w2", True)
     assert (loaded.critic_loss, loaded.max_grad_norm, tuple(loaded.reward_sigma_bounds)) == ("huber", 40.0, (1e-4, 1.0))
     assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
+
+
+@pytest.mark.parametrize(
+    "preset, next_state_encoder, residual",
+    [("default", "target", False), ("paper", "online", False), ("official", "online", False)],
+)
+def test_presets_choose_the_next_state_encoder(preset, next_state_encoder, residual):
+    model = tiny_rapsac(preset=preset)
+    assert (model.next_state_encoder, model.residual_dynamics) == (next_state_encoder, residual)
+    assert model.objective.needs_target_embedding == (next_state_encoder == "target")
+    assert model.objective.dynamics_head.residual is residual
+    assert tiny_rapsac(preset=preset, next_state_encoder="online", residual_dynamics=True).objective.dynamics_head.residual
 
 
 def test_official_preset_values_and_override():

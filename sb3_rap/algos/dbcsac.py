@@ -26,6 +26,8 @@ class DBCSAC(MetricSAC):
     :param reward_coef: weight of the reward-decoder squared error (DBC: 1)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-model std (DBC: (1e-4, 10))
     :param head_hidden: width of the dynamics model and reward decoder (DBC: 512)
+    :param per_dimension: regress each embedding dimension on its own, as DBC's released code
+        (default); False is the paper's Eq. 4 with full-vector norms (see :class:`DBCObjective`)
     :param kwargs: everything :class:`MetricSAC` takes
     """
 
@@ -38,6 +40,7 @@ class DBCSAC(MetricSAC):
         reward_coef: float = 1.0,
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         head_hidden: int = 512,
+        per_dimension: bool = True,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
@@ -47,6 +50,7 @@ class DBCSAC(MetricSAC):
         self.reward_coef = reward_coef
         self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
         self.head_hidden = head_hidden
+        self.per_dimension = per_dimension
         if _init_setup_model:
             self._setup_model()
 
@@ -59,4 +63,5 @@ class DBCSAC(MetricSAC):
             reward_coef=self.reward_coef,
             hidden=self.head_hidden,
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,
+            per_dimension=self.per_dimension,
         )

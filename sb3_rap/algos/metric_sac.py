@@ -24,6 +24,7 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.buffers import FrameStackReplayBuffer
+from sb3_rap.nn.init import WEIGHT_INITS, initialise
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
 
 SelfMetricSAC = TypeVar("SelfMetricSAC", bound="MetricSAC")
@@ -74,6 +75,9 @@ class MetricSAC(SAC):
     :param critic_loss: "mse" (paper) or "huber" (the released code)
     :param max_grad_norm: clip the critic/encoder gradient norm (None: no clipping)
     :param mixed_precision: run the forward passes under bf16 autocast (fp32 is the reference)
+    :param weight_init: "orthogonal" (default, the released RAP code's: orthogonal Linear,
+        delta-orthogonal Conv2d, zero biases, for the policy and the objective's heads) or "torch"
+        (PyTorch's defaults)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: policy keyword arguments
@@ -121,6 +125,7 @@ class MetricSAC(SAC):
         critic_loss: str = "mse",
         max_grad_norm: Optional[float] = None,
         mixed_precision: bool = False,
+        weight_init: str = "orthogonal",
         stats_window_size: int = 100,
         tensorboard_log: Optional[str] = None,
         policy_kwargs: Optional[dict[str, Any]] = None,
@@ -134,6 +139,8 @@ class MetricSAC(SAC):
             _check_action_space(type(self).__name__, env.action_space)
         if aux_update not in ("separate", "joint"):
             raise ValueError(f"aux_update must be 'separate' or 'joint', got {aux_update!r}")
+        if weight_init not in WEIGHT_INITS:
+            raise ValueError(f"weight_init must be one of {WEIGHT_INITS}, got {weight_init!r}")
         if critic_loss not in ("mse", "huber"):
             raise ValueError(f"critic_loss must be 'mse' or 'huber', got {critic_loss!r}")
         for name, value in (("target_update_interval", target_update_interval), ("actor_update_interval", actor_update_interval)):
@@ -173,6 +180,7 @@ class MetricSAC(SAC):
         self.critic_loss = critic_loss
         self.max_grad_norm = max_grad_norm
         self.mixed_precision = mixed_precision
+        self.weight_init = weight_init
         self.objective = None
         self.objective_optimizer = None
         if _init_setup_model:
@@ -183,9 +191,14 @@ class MetricSAC(SAC):
         if self.replay_buffer_class is None and self._stores_frames_once():
             self.replay_buffer_class = FrameStackReplayBuffer
         super()._setup_model()
+        initialise(self.policy, self.weight_init)
+        # the targets start as copies of the re-initialised online networks (encoder included)
+        self.policy.critic_target.load_state_dict(self.policy.critic.state_dict())
         if self.ent_coef_optimizer is not None:
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.ent_coef_learning_rate)
         objective = self._make_objective()
+        if objective is not None:
+            initialise(objective, self.weight_init)
         self.objective = None if objective is None else objective.to(self.device)
         self.objective_optimizer = None
         if self.objective is not None and self._objective_parameters():

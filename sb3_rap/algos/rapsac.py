@@ -6,15 +6,26 @@ from typing import Any, Optional
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.rap import RAPObjective
 
-# What the two presets change (RAP_SPEC.md sections 1 and 3); everything else is Table 2.
+# What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
+# "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
+# "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
+# a target as the text after Eq. 15 names it; the literal form broke learning (docs/learning.md).
+# "official": the authors' released code.
 PRESETS: dict[str, dict[str, Any]] = {
+    "default": dict(
+        angle_weight=1e-5, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
+        reward_sigma_bounds=(1e-4, 10.0), critic_loss="mse", max_grad_norm=None,
+        next_state_encoder="target", residual_dynamics=False,
+    ),
     "paper": dict(
         angle_weight=1e-5, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
         reward_sigma_bounds=(1e-4, 10.0), critic_loss="mse", max_grad_norm=None,
+        next_state_encoder="online", residual_dynamics=False,
     ),
     "official": dict(
         angle_weight=1e-6, next_state_distance="w2", rap_huber=True, reward_coef=0.5,
         reward_sigma_bounds=(1e-4, 1.0), critic_loss="huber", max_grad_norm=40.0,
+        next_state_encoder="online", residual_dynamics=False,
     ),
 }
 
@@ -50,6 +61,8 @@ class RAPSAC(MetricSAC):
         ``(d - gamma * d(0, 0))^2 ~ (2n)^2`` instead of ``((1 - gamma) d)^2``, and in the first 50
         updates the encoder's normalised Adam steps kill ~90% of its conv units (measured at 48x48;
         docs/ARCHITECTURE.md). Starting from "no change" avoids that.
+    :param next_state_encoder: the encoder that embeds s for the dynamics model's next-state
+        prediction in the RAP target: "online" phi(s) or "target" phi_bar(s)
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -60,7 +73,7 @@ class RAPSAC(MetricSAC):
         self,
         policy: Any,
         env: Any,
-        preset: str = "paper",
+        preset: str = "default",
         rap_coef: float = 0.5,
         dynamics_coef: float = 1e-4,
         reward_coef: Optional[float] = None,
@@ -71,7 +84,8 @@ class RAPSAC(MetricSAC):
         rap_huber: Optional[bool] = None,
         reward_sigma_bounds: Optional[tuple[float, float]] = None,
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
-        residual_dynamics: bool = True,
+        residual_dynamics: Optional[bool] = None,
+        next_state_encoder: Optional[str] = None,
         head_hidden: int = 512,
         critic_loss: Optional[str] = None,
         max_grad_norm: Optional[float] = None,
@@ -83,7 +97,8 @@ class RAPSAC(MetricSAC):
         given = dict(
             angle_weight=angle_weight, next_state_distance=next_state_distance, rap_huber=rap_huber,
             reward_coef=reward_coef, reward_sigma_bounds=reward_sigma_bounds,
-            critic_loss=critic_loss, max_grad_norm=max_grad_norm,
+            critic_loss=critic_loss, max_grad_norm=max_grad_norm, residual_dynamics=residual_dynamics,
+            next_state_encoder=next_state_encoder,
         )
         resolved = {k: PRESETS[preset][k] if v is None else v for k, v in given.items()}
         super().__init__(
@@ -96,7 +111,8 @@ class RAPSAC(MetricSAC):
         self.reward_correction = reward_correction
         self.learned_dynamics = learned_dynamics
         self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
-        self.residual_dynamics = residual_dynamics
+        self.residual_dynamics = resolved["residual_dynamics"]
+        self.next_state_encoder = resolved["next_state_encoder"]
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -122,4 +138,5 @@ class RAPSAC(MetricSAC):
             reward_sigma_bounds=self.reward_sigma_bounds,
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,
             residual_dynamics=self.residual_dynamics,
+            next_state_encoder=self.next_state_encoder,
         )

@@ -1,6 +1,8 @@
-"""What the metric methods learned, measured on replay batches: the distance between embeddings, the
-reward head's sigma, the dynamics head's error, and how often the value bound
-``|V(s_i) - V(s_j)| <= d(s_i, s_j)`` (paper Thm 5.3) fails for the critic's values."""
+"""What the encoder learned, measured on replay batches. For every MetricSAC: whether the embeddings
+still spread in many directions (effective rank, mean pairwise cosine, per-dimension std). For the
+metric methods also: the distance between embeddings, the reward head's sigma, the dynamics head's
+error, and how often the value bound ``|V(s_i) - V(s_j)| <= d(s_i, s_j)`` (paper Thm 5.3) fails for the
+critic's values."""
 
 from __future__ import annotations
 
@@ -9,7 +11,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from torch import Tensor
 
 from sb3_rap.callbacks.schedule import StepSchedule
+from sb3_rap.nn.collapse import collapse_diagnostics
 from sb3_rap.objectives.base import AuxiliaryObjective
+
 
 def bound_violation_rate(value_gaps: Tensor, distances: Tensor) -> float:
     """:param value_gaps: ``|V(s_i) - V(s_j)|`` per pair
@@ -24,35 +28,39 @@ def has_learned_distance(model) -> bool:
     return objective is not None and type(objective).distance is not AuxiliaryObjective.distance
 
 
-def require_learned_distance(model) -> None:
-    """:raises ValueError: for a model without a learned distance"""
-    if not has_learned_distance(model):
+def require_embedding(model) -> None:
+    """:raises ValueError: for a model that is not a MetricSAC (no ``policy.embed``)"""
+    if not hasattr(getattr(model, "policy", None), "embed"):
         raise ValueError(
-            f"metric diagnostics need RAPSAC, MICoSAC or DBCSAC (a learned metric); {type(model).__name__} "
-            f"has objective {type(getattr(model, 'objective', None)).__name__}"
+            f"diagnostics need a MetricSAC (RAPSAC, MICoSAC, DBCSAC, DrQSAC, PixelSAC) whose policy embeds "
+            f"observations; got {type(model).__name__}"
         )
 
 
 def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Tensor) -> dict[str, float]:
-    """Diagnostics of a metric method on one batch (no gradient).
+    """Diagnostics of a MetricSAC's encoder on one batch (no gradient).
 
     ``V(s) = min_k Q_k(phi(s), a) - alpha log pi(a | s)`` with ``a ~ pi(. | s)``, the soft value that
     the critic's TD target uses; pairs are ``(i, perm(i))`` of a random permutation, as in training.
 
-    :param model: a :class:`~sb3_rap.algos.MetricSAC` whose objective is RAP's, MICo's or DBC's
+    :param model: a :class:`~sb3_rap.algos.MetricSAC`
     :param observations: batch of observations (as the replay buffer returns them)
     :param actions: the batch's actions
     :param next_observations: the batch's next observations
-    :return: ``distance_{mean,std,min,max}``, ``value_gap_mean``, ``bound_violation_rate``, and
-        ``reward_sigma_mean`` / ``dynamics_mse`` where the objective has those heads
+    :return: ``effective_rank``, ``mean_cosine``, ``dimension_std`` of phi(s) (every method); for a
+        learned metric (RAP, MICo, DBC) also ``distance_{mean,std,min,max}``, ``value_gap_mean``,
+        ``bound_violation_rate``, and ``reward_sigma_mean`` / ``dynamics_mse`` where the objective has those heads
     """
-    require_learned_distance(model)
+    require_embedding(model)
     objective, policy = model.objective, model.policy
     with th.no_grad():
         z = policy.embed(observations).float()
+        collapse = collapse_diagnostics(z)
+        if not has_learned_distance(model):
+            return collapse
         z_bar = policy.embed(observations, target=True).float()
         j = th.randperm(z.shape[0], device=z.device)
-        d = objective.distance(z, (z_bar if objective.needs_target_embedding else z)[j]).float()
+        d = objective.distance(z, (z_bar if objective.distance_to_target else z)[j]).float()
         pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
         q = policy.min_q(policy.critic, z, pi_actions).reshape(-1)
         alpha = (
@@ -61,6 +69,7 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
         values = q - alpha.reshape(()) * log_prob.reshape(-1)
         gaps = (values - values[j]).abs()
         logs = {
+            **collapse,
             "distance_mean": float(d.mean()),
             "distance_std": float(d.std()),
             "distance_min": float(d.min()),
@@ -79,7 +88,7 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
 
 class MetricDiagnosticsCallback(BaseCallback):
     """Every ``log_freq`` agent steps (once the replay buffer holds a batch), log :func:`diagnose`
-    of a replay batch as ``diagnostics/<name>``.
+    of a replay batch as ``diagnostics/<name>``; for every MetricSAC, with or without a learned metric.
 
     :param log_freq: agent steps between diagnostics
     :param batch_size: transitions per diagnostic batch (None: the model's batch size)
@@ -93,7 +102,7 @@ class MetricDiagnosticsCallback(BaseCallback):
         self.last: dict[str, float] = {}
 
     def _init_callback(self) -> None:
-        require_learned_distance(self.model)
+        require_embedding(self.model)
 
     def _on_training_start(self) -> None:
         self.schedule.start(self.num_timesteps)

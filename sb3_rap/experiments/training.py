@@ -20,7 +20,6 @@ from stable_baselines3.common.monitor import Monitor
 import sb3_rap.envs  # noqa: F401  (registers the env ids, also in a fresh worker process)
 from sb3_rap.callbacks import DistractionEvalCallback, MetricDiagnosticsCallback, ResumableCheckpointCallback
 from sb3_rap.callbacks.checkpoint import latest_checkpoint, load_checkpoint
-from sb3_rap.callbacks.diagnostics import has_learned_distance
 from sb3_rap.callbacks.files import atomic_write, read_jsonl, write_jsonl
 from sb3_rap.experiments.layout import RunFolder, run_folder
 from sb3_rap.experiments.methods import method_class
@@ -218,6 +217,6 @@ def _callbacks(
             ResumableCheckpointCallback(checkpoint_freq, folder.checkpoints, verbose=options.verbose)
         )
     diagnostics_freq = options.eval_freq if options.diagnostics_freq is None else options.diagnostics_freq
-    if diagnostics_freq and has_learned_distance(model):
+    if diagnostics_freq:
         callbacks.append(MetricDiagnosticsCallback(diagnostics_freq))
     return callbacks

@@ -36,11 +36,14 @@ class AuxiliaryObjective(nn.Module):
     ``batch.z``) and a dict of detached scalars logged as ``train/<key>``.
     """
 
+    # the objective reads phi_bar(s) (``batch.z_target``)
     needs_target_embedding: bool = False
+    # ``distance(x, y)`` takes its second argument from the target encoder (MICo)
+    distance_to_target: bool = False
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
         """The learned distance d(x, y) between embeddings that the loss regresses (the second
-        argument from the target encoder when ``needs_target_embedding``); None-objectives have none."""
+        argument from the target encoder when ``distance_to_target``); None-objectives have none."""
         raise NotImplementedError(f"{type(self).__name__} learns no distance")
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:  # pragma: no cover - interface

@@ -22,8 +22,13 @@ class DBCObjective(AuxiliaryObjective):
     - L_R: squared error of the reward decoder R(z'_hat) at a sample z'_hat = mu + sigma * eps of
       the predicted next embedding, as DBC's released code does.
 
-    DBC's paper writes the full-vector norms used here; its released code compares dimensions
-    one by one (smooth-L1 per dimension, per-dimension W2), which this class does not follow.
+    ``per_dimension=True`` (default, DBC's released code): each dimension k is regressed on its own,
+    ``smoothL1(z_ik - z_jk)`` against ``|r_i - r_j| + gamma * W2_k``, the squared error averaged over
+    pairs and dimensions; the distance is the mean over dimensions of the smooth-L1 differences.
+    ``per_dimension=False`` is the paper's Eq. 4 with full-vector norms, which sets an L1 norm (~n
+    times a coordinate's difference) equal to an L2-based W2 (~sqrt(n) times): the only way to
+    satisfy it is to shrink the differences onto few dimensions, and on Pendulum it collapsed the
+    embedding and broke SAC (docs/learning.md).
     Like the sources, the recursion is not cut at terminal transitions.
 
     :param features_dim: embedding size n
@@ -33,6 +38,7 @@ class DBCObjective(AuxiliaryObjective):
     :param reward_coef: weight of the reward-decoder loss
     :param hidden: width of the dynamics model and reward decoder
     :param dynamics_sigma_bounds: (min, max) of the dynamics-model std
+    :param per_dimension: the released code's per-dimension regression (True) or Eq. 4's full vectors
     """
 
     def __init__(
@@ -44,9 +50,11 @@ class DBCObjective(AuxiliaryObjective):
         reward_coef: float = 1.0,
         hidden: int = 512,
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        per_dimension: bool = True,
     ) -> None:
         super().__init__()
         self.bisim_coef, self.dynamics_coef, self.reward_coef = bisim_coef, dynamics_coef, reward_coef
+        self.per_dimension = per_dimension
         self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds)
         # DBC's reward decoder: Linear -> LayerNorm -> ReLU -> Linear, a point prediction
         self.reward_decoder = nn.Sequential(
@@ -54,7 +62,9 @@ class DBCObjective(AuxiliaryObjective):
         )
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
-        return (x.float() - y.float()).abs().sum(-1)  # DBC's L1 distance
+        if self.per_dimension:  # the released code's: smooth-L1 per dimension, averaged
+            return F.smooth_l1_loss(x.float(), y.float(), reduction="none").mean(-1)
+        return (x.float() - y.float()).abs().sum(-1)  # Eq. 4's L1 distance
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
@@ -64,11 +74,17 @@ class DBCObjective(AuxiliaryObjective):
         reward_loss = F.mse_loss(self.reward_decoder(z_next_sample).float(), batch.rewards.float())
 
         j = random_pairs(z.shape[0], z.device)
-        # DBC Eq. 4: ||z_i - z_j||_1 against |r_i - r_j| + gamma * W2, the target without gradient
-        z_dist = self.distance(z, z[j])
         r = batch.rewards.float().reshape(-1)
         mu, sigma = mu_p.detach(), sigma_p.detach()
-        target = (r - r[j]).abs() + batch.gamma * gaussian_w2(mu, sigma, mu[j], sigma[j])
+        if self.per_dimension:
+            # per dimension k: smoothL1(z_ik - z_jk) against |r_i - r_j| + gamma * W2_k (target without gradient)
+            z_dist = F.smooth_l1_loss(z.float(), z[j].float(), reduction="none")
+            w2 = (mu - mu[j]).pow(2) + (sigma - sigma[j]).pow(2)
+            target = (r - r[j]).abs()[:, None] + batch.gamma * w2.sqrt()
+        else:
+            # DBC Eq. 4: ||z_i - z_j||_1 against |r_i - r_j| + gamma * W2, the target without gradient
+            z_dist = self.distance(z, z[j])
+            target = (r - r[j]).abs() + batch.gamma * gaussian_w2(mu, sigma, mu[j], sigma[j])
         bisim_loss = (z_dist - target).pow(2).mean()
 
         total = (
@@ -78,6 +94,6 @@ class DBCObjective(AuxiliaryObjective):
             "bisim_loss": bisim_loss.detach(),
             "dynamics_loss": dynamics_loss.detach(),
             "reward_loss": reward_loss.detach(),
-            "embedding_distance": z_dist.detach().mean(),
+            "embedding_distance": self.distance(z.detach(), z[j].detach()).mean(),
         }
         return total, logs

@@ -1,6 +1,7 @@
 """The RAP objective (paper Sec. 5.2, Eq. 15 / 23) with its Gaussian reward and dynamics heads."""
 from __future__ import annotations
 
+import torch
 from torch import Tensor
 
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
@@ -9,6 +10,7 @@ from sb3_rap.nn.losses import gaussian_nll, rap_loss
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch, random_pairs
 
 NEXT_STATE_DISTANCES = ("rap", "w2")
+NEXT_STATE_ENCODERS = ("online", "target")
 
 
 class RAPObjective(AuxiliaryObjective):
@@ -36,6 +38,8 @@ class RAPObjective(AuxiliaryObjective):
     :param reward_sigma_bounds: (min, max) of the reward std
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
     :param residual_dynamics: the dynamics mean is ``z + MLP(z, a)`` (see ``RAPSAC``)
+    :param next_state_encoder: which encoder embeds s before the dynamics model predicts the next
+        state of the RAP target: "online" phi(s) or "target" phi_bar(s)
     """
 
     def __init__(
@@ -54,6 +58,7 @@ class RAPObjective(AuxiliaryObjective):
         reward_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         residual_dynamics: bool = True,
+        next_state_encoder: str = "online",
     ) -> None:
         super().__init__()
         if next_state_distance not in NEXT_STATE_DISTANCES:
@@ -62,6 +67,10 @@ class RAPObjective(AuxiliaryObjective):
         self.angle_weight = angle_weight
         self.reward_correction, self.learned_dynamics = reward_correction, learned_dynamics
         self.next_state_distance, self.huber = next_state_distance, huber
+        if next_state_encoder not in NEXT_STATE_ENCODERS:
+            raise ValueError(f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}")
+        self.next_state_encoder = next_state_encoder
+        self.needs_target_embedding = next_state_encoder == "target"
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
         self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics)
 
@@ -77,12 +86,18 @@ class RAPObjective(AuxiliaryObjective):
 
         j = random_pairs(z.shape[0], z.device)
         d = self.distance(z, z[j])
+        if self.next_state_encoder == "target":
+            # the next-state term as a target: the dynamics model's prediction from phi_bar(s)
+            with torch.no_grad():
+                mu_next, sigma_next = self.dynamics_head(batch.z_target, batch.actions)
+        else:
+            mu_next, sigma_next = mu_p, sigma_p
         if not self.learned_dynamics:
             d_next = self.distance(batch.z_next, batch.z_next[j])
         elif self.next_state_distance == "w2":
-            d_next = per_dim_gaussian_w2(mu_p, sigma_p, mu_p[j], sigma_p[j])
+            d_next = per_dim_gaussian_w2(mu_next, sigma_next, mu_next[j], sigma_next[j])
         else:
-            d_next = self.distance(mu_p, mu_p[j])
+            d_next = self.distance(mu_next, mu_next[j])
         r, s = batch.rewards.squeeze(-1), sigma_r.squeeze(-1)
         loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
 

@@ -1,0 +1,259 @@
+"""Learning benchmark: does an objective help SAC learn? Seeds x tasks x methods, final returns with
+median and IQM 95% intervals (rliable), learning curves and the collapse diagnostics over training.
+
+    python benchmarks/bench_learning.py state --out results/bench_learning/state        # run (resumable)
+    python benchmarks/bench_learning.py report --out results/bench_learning/state       # tables, figures
+
+A method is a name of METHODS, optionally with overrides: ``rapsac+residual_dynamics=False``.
+Each run writes ``<out>/runs/<task>/<method>/seed<k>.json`` when it ends; a rerun skips finished runs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+STATE_TASKS = ("Pendulum-v1", "InvertedPendulum-v5", "Reacher-v5")
+STATE_METHODS = (
+    "sac", "pixelsac", "rapsac", "rapsac+preset=paper", "rapsac+preset=official", "dbcsac+per_dimension=False",
+    "rapsac+reward_correction=False", "rapsac+learned_dynamics=False", "micosac", "dbcsac",
+)
+# Shared by every method on the state tasks (the issue's protocol for Pendulum).
+STATE_KWARGS = dict(learning_rate=1e-3, learning_starts=500, batch_size=128, policy_kwargs=dict(net_arch=[256, 256]))
+# Distracted DMC (natural video, evaluated on the held-out footage), sized for a CPU.
+PIXEL_TASKS = ("DMC-cartpole-swingup-natural-v0",)
+PIXEL_METHODS = ("pixelsac", "rapsac", "micosac")
+PIXEL_ENV = dict(image_size=64, fast_render=True)
+PIXEL_KWARGS = dict(
+    learning_rate=1e-3, learning_starts=1000, batch_size=128, buffer_size=100_000, mixed_precision=True,
+    policy_kwargs=dict(net_arch=[256, 256], features_extractor_kwargs=dict(features_dim=50, channels=32)),
+)
+
+
+def method_spec(label: str) -> tuple[str, dict]:
+    """``"rapsac+preset=official+rap_coef=0.1"`` -> ``("rapsac", {"preset": "official", "rap_coef": 0.1})``."""
+    name, *overrides = label.split("+")
+    kwargs = {}
+    for item in overrides:
+        key, _, value = item.partition("=")
+        kwargs[key] = yaml.safe_load(value)
+    return name, kwargs
+
+
+def make_model(label: str, env, seed: int, base_kwargs: dict):
+    from stable_baselines3 import SAC
+
+    from sb3_rap.experiments.methods import method_class
+
+    name, overrides = method_spec(label)
+    policy = "MlpPolicy" if len(env.observation_space.shape) == 1 else "CnnPolicy"
+    kwargs = {**base_kwargs, **overrides}
+    if name == "sac":
+        return SAC(policy, env, seed=seed, device="cpu", **kwargs)
+    return method_class(name)(policy, env, seed=seed, device="cpu", **kwargs)
+
+
+def evaluate(model, env, episodes: int, seed: int) -> float:
+    returns = []
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        done, total = False, 0.0
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            total, done = total + float(reward), terminated or truncated
+        returns.append(total)
+    return float(np.mean(returns))
+
+
+def embeddings(model, batch_size: int = 256):
+    """phi(s) of a replay batch: the metric methods' encoder output, SB3 SAC's critic features."""
+    import torch as th
+
+    data = model.replay_buffer.sample(batch_size)
+    with th.no_grad():
+        if hasattr(model.policy, "embed"):
+            return model.policy.embed(data.observations).float()
+        return model.critic.extract_features(data.observations, model.critic.features_extractor).float()
+
+
+def run_one(job: dict) -> dict:
+    """Train one (task, method, seed), evaluating every ``eval_freq`` steps; write its JSON."""
+    import gymnasium as gym
+    import torch as th
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    import sb3_rap.envs  # noqa: F401  (registers the ids)
+    from sb3_rap.nn.collapse import collapse_diagnostics
+
+    th.set_num_threads(1)
+    out = Path(job["path"])
+    env = gym.make(job["task"], **job.get("env_kwargs", {}))
+    eval_env = gym.make(job["task"], **{**job.get("env_kwargs", {}), **job.get("eval_env_kwargs", {})})
+    model = make_model(job["method"], env, job["seed"], job["kwargs"])
+    curve: list[dict] = []
+
+    class Evaluate(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps % job["eval_freq"] == 0:
+                point = {"step": self.num_timesteps, "return": evaluate(model, eval_env, job["episodes"], 10_000)}
+                if model.replay_buffer.size() >= 2:
+                    point.update(collapse_diagnostics(embeddings(model)))
+                curve.append(point)
+            return True
+
+    start = time.time()
+    model.learn(job["steps"], callback=Evaluate())
+    result = {**{k: job[k] for k in ("task", "method", "seed", "steps")}, "curve": curve,
+              "final": curve[-1]["return"], "seconds": time.time() - start}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(result))
+    os.replace(tmp, out)
+    return result
+
+
+def reference_returns(task: str, episodes: int, env_kwargs: dict) -> dict:
+    """A uniformly random policy's and the best constant action's (grid over [low, high]) mean return."""
+    import gymnasium as gym
+
+    import sb3_rap.envs  # noqa: F401
+
+    env = gym.make(task, **env_kwargs)
+    space = env.action_space
+
+    class Policy:
+        def __init__(self, action=None):
+            self.action = action
+
+        def predict(self, obs, deterministic=True):
+            return (space.sample() if self.action is None else self.action), None
+
+    space.seed(0)
+    random_return = evaluate(Policy(), env, episodes, 10_000)
+    grid = [np.full(space.shape, v, dtype=space.dtype) for v in np.linspace(-1, 1, 9)]
+    grid = [np.clip(a * (space.high - space.low) / 2 + (space.high + space.low) / 2, space.low, space.high) for a in grid]
+    constant = max(evaluate(Policy(a), env, max(1, episodes // 2), 10_000) for a in grid)
+    return {"random": random_return, "best_constant": constant}
+
+
+def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kwargs: dict, eval_env_kwargs: dict) -> None:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "grid.json").write_text(json.dumps(vars(args), indent=1, default=str))
+    jobs = []  # seed-major, so that a grid cut short holds whole seeds of every task and method
+    for seed in args.seeds:
+        for task in tasks:
+            for method in methods:
+                path = out / "runs" / task / method / f"seed{seed}.json"
+                if not path.exists():
+                    jobs.append(dict(task=task, method=method, seed=seed, steps=args.steps, eval_freq=args.eval_freq,
+                                     episodes=args.episodes, kwargs=base_kwargs, env_kwargs=env_kwargs,
+                                     eval_env_kwargs=eval_env_kwargs, path=str(path)))
+    print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
+    start = time.time()
+    refs_path = out / "references.json"
+    refs = json.loads(refs_path.read_text()) if refs_path.exists() else {}
+    for task in tasks:
+        if task not in refs:
+            refs[task] = reference_returns(task, args.episodes, {**env_kwargs, **eval_env_kwargs})
+    refs_path.write_text(json.dumps(refs, indent=1))
+    with ProcessPoolExecutor(args.workers) as pool:
+        for done, result in enumerate(pool.map(run_one, jobs), 1):
+            print(f"[{done}/{len(jobs)} {time.time() - start:.0f}s] {result['task']} {result['method']} "
+                  f"seed {result['seed']}: final {result['final']:.1f} ({result['seconds']:.0f}s)", flush=True)
+    print(f"grid done in {time.time() - start:.0f}s")
+
+
+def load_runs(out: Path) -> list[dict]:
+    return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/*/seed*.json"))]
+
+
+def report(out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import library, metrics
+
+    runs = load_runs(out)
+    refs = json.loads((out / "references.json").read_text()) if (out / "references.json").exists() else {}
+    tasks = sorted({r["task"] for r in runs})
+    lines = [f"# Learning benchmark: {out.name}", ""]
+    for task in tasks:
+        task_runs = [r for r in runs if r["task"] == task]
+        methods = list(dict.fromkeys(r["method"] for r in task_runs))
+        scores = {m: np.array([r["final"] for r in task_runs if r["method"] == m])[:, None] for m in methods}
+        n_min = min(len(v) for v in scores.values())
+        scores = {m: v[:n_min] for m, v in scores.items()}
+        agg = lambda x: np.array([metrics.aggregate_median(x), metrics.aggregate_iqm(x)])  # noqa: E731
+        points, intervals = library.get_interval_estimates(scores, agg, reps=2000, random_state=np.random.RandomState(0))
+        ref = refs.get(task, {})
+        lines += [f"## {task} ({task_runs[0]['steps']} steps, {n_min} seeds; random policy "
+                  f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})", "",
+                  "| method | final returns (per seed) | median [95% CI] | IQM [95% CI] | eff. rank (end) | mean cos (end) |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for m in methods:
+            ends = [r["curve"][-1] for r in task_runs if r["method"] == m][:n_min]
+            rank = np.median([e.get("effective_rank", np.nan) for e in ends])
+            cos = np.median([e.get("mean_cosine", np.nan) for e in ends])
+            med, iqm = points[m]
+            (ml, il), (mh, ih) = intervals[m]
+            per_seed = ", ".join(f"{v:.0f}" for v in scores[m][:, 0])
+            lines.append(f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] "
+                         f"| {rank:.1f} | {cos:.2f} |")
+        lines.append("")
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+        for m in methods:
+            curves = [r["curve"] for r in task_runs if r["method"] == m]
+            steps = [p["step"] for p in curves[0]]
+            for ax, key in zip(axes, ("return", "effective_rank")):
+                values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
+                ax.plot(steps, np.median(values, 0), label=m)
+                ax.fill_between(steps, np.percentile(values, 25, 0), np.percentile(values, 75, 0), alpha=0.15)
+        for key, ax in zip(("random", "best_constant"), (axes[0], axes[0])):
+            if key in ref:
+                ax.axhline(ref[key], color="grey", ls=":" if key == "random" else "--", lw=1, label=key.replace("_", " "))
+        axes[0].set(title=f"{task}: eval return (median, IQR over seeds)", xlabel="agent steps")
+        axes[1].set(title="effective rank of phi(s) on replay batches", xlabel="agent steps")
+        axes[0].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / f"curves_{task}.png", dpi=90)
+        plt.close(fig)
+    (out / "report.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("what", choices=("state", "pixels", "report"))
+    parser.add_argument("--out", default="results/bench_learning/state")
+    parser.add_argument("--tasks", nargs="+", help=f"default: {STATE_TASKS} / {PIXEL_TASKS}")
+    parser.add_argument("--methods", nargs="+", help=f"default: {STATE_METHODS} / {PIXEL_METHODS}")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    parser.add_argument("--steps", type=int, default=4000)
+    parser.add_argument("--eval-freq", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--set", nargs="*", default=[], help="key=value overrides for every method")
+    args = parser.parse_args()
+    if args.what == "report":
+        report(Path(args.out))
+        return
+    pixels = args.what == "pixels"
+    tasks = args.tasks or list(PIXEL_TASKS if pixels else STATE_TASKS)
+    methods = args.methods or list(PIXEL_METHODS if pixels else STATE_METHODS)
+    base = {**(PIXEL_KWARGS if pixels else STATE_KWARGS), **(method_spec("x+" + "+".join(args.set))[1] if args.set else {})}
+    env_kwargs, eval_kwargs = (PIXEL_ENV, dict(split="eval")) if pixels else ({}, {})
+    run_grid(args, tasks, methods, base, env_kwargs, eval_kwargs)
+    report(Path(args.out))
+
+
+if __name__ == "__main__":
+    main()
