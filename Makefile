@@ -7,7 +7,7 @@ STAMP := $(VENV)/.install-stamp
 export MUJOCO_GL ?= egl
 PYTEST_ARGS ?= -m "slow or not slow"
 
-.PHONY: install demo test test-fast bench clean
+.PHONY: install demo test test-fast bench bench-learning clean
 
 install: $(STAMP)
 
@@ -36,6 +36,11 @@ bench: install
 	$(BIN)/python benchmarks/bench_algos.py
 	$(BIN)/python benchmarks/bench_buffer.py
 	$(BIN)/python benchmarks/bench_envs.py
+
+# Learning benchmark (docs/learning.md): state tasks x methods x 5 seeds, then a report; resumable.
+bench-learning: install
+	$(BIN)/python benchmarks/bench_learning.py state --out results/bench_learning/state
+	$(BIN)/python benchmarks/bench_learning.py pixels --out results/bench_learning/pixels --seeds 0 1 2
 
 clean:
 	rm -rf $(VENV) *.egg-info

@@ -71,8 +71,8 @@ def _objective_batch(n=4, features=3, action_dim=2):
         {"reward_correction": False},
         {"learned_dynamics": False},
         {"next_state_distance": "w2", "huber": True, "angle_weight": 1e-6},
-        {"next_state_encoder": "target"},
-        {"next_state_encoder": "target", "next_state_distance": "w2"},
+        {"next_state_encoder": "online"},
+        {"next_state_encoder": "online", "next_state_distance": "w2"},
     ],
 )
 def test_rap_objective_matches_its_equations(monkeypatch, options):
@@ -87,7 +87,7 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     mu_r, s_r = objective.reward_head(batch.z)
     mu_p, s_p = objective.dynamics_head(batch.z, batch.actions)
     # the next-state term's prediction: from phi(s), or from phi_bar(s) with next_state_encoder="target"
-    source = batch.z_target if options.get("next_state_encoder") == "target" else batch.z
+    source = batch.z_target if options.get("next_state_encoder", "target") == "target" else batch.z
     mu_n, s_n = objective.dynamics_head(source, batch.actions)
     r = batch.rewards[:, 0]
     s = s_r[:, 0] if options.get("reward_correction", True) else torch.zeros(4)
@@ -161,7 +161,7 @@ def test_residual_dynamics_keeps_the_first_rap_targets_small():
     torch.manual_seed(0)
     n = 100
     z = torch.randn(64, n)
-    batch = MetricBatch(z=z, z_next=z + 0.01 * torch.randn(64, n), z_target=None, actions=torch.zeros(64, 2),
+    batch = MetricBatch(z=z, z_next=z + 0.01 * torch.randn(64, n), z_target=z, actions=torch.zeros(64, 2),
                         rewards=torch.rand(64, 1), dones=torch.zeros(64, 1), gamma=0.99)
     losses = {}
     for residual in (False, True):

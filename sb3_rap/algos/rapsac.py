@@ -35,14 +35,18 @@ class RAPSAC(MetricSAC):
     with learned Gaussian reward and dynamics heads. See :class:`MetricSAC` for the SAC part
     and the update order.
 
-    ``preset="paper"`` (default) follows the paper; ``preset="official"`` follows the authors'
-    released code: angle weight 1e-6, per-dimension W2 next-state term, Huber RAP and critic
-    losses, reward std capped at 1, reward NLL weight 0.5, critic gradient clipping at 40.
-    An argument left at None takes its preset value; an explicit one overrides it.
+    ``preset="default"`` is the paper's loss with its next-state term computed as a target: the
+    dynamics model predicts from the target encoder's phi_bar(s) (the text after Eq. 15 names
+    phi_bar as the stop-gradient copy). ``preset="paper"`` is Eq. 15 as printed, the prediction from
+    the online phi(s) that the same loss trains; on Pendulum it learned, peaked and then collapsed
+    (docs/learning.md). ``preset="official"`` follows the authors' released code: angle weight 1e-6,
+    per-dimension W2 next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL
+    weight 0.5, critic gradient clipping at 40. An argument left at None takes its preset value; an
+    explicit one overrides it.
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
-    :param preset: "paper" or "official"
+    :param preset: "default", "paper" or "official"
     :param rap_coef: alpha_RAP, weight of the RAP loss (Table 2: 0.5)
     :param dynamics_coef: alpha_P, weight of the dynamics-head NLL (Table 2: 1e-4)
     :param reward_coef: weight of the reward-head NLL (preset)
@@ -56,13 +60,12 @@ class RAPSAC(MetricSAC):
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
     :param residual_dynamics: the dynamics head predicts the change of the embedding,
-        ``mu_P = z + MLP(z, a)`` (default). The paper only says the head outputs a Gaussian over the
-        next embedding; a plain MLP (False) starts by predicting ~0, so the first RAP targets are
-        ``(d - gamma * d(0, 0))^2 ~ (2n)^2`` instead of ``((1 - gamma) d)^2``, and in the first 50
-        updates the encoder's normalised Adam steps kill ~90% of its conv units (measured at 48x48;
-        docs/ARCHITECTURE.md). Starting from "no change" avoids that.
+        ``mu_P = z + MLP(z, a)`` (this project's variant); False (every preset) is the plain MLP of the
+        paper and the released code (docs/learning.md: with the released init and the target
+        next-state term the plain head keeps its conv units alive on pixels)
     :param next_state_encoder: the encoder that embeds s for the dynamics model's next-state
-        prediction in the RAP target: "online" phi(s) or "target" phi_bar(s)
+        prediction in the RAP target: "target" phi_bar(s) (preset "default") or "online" phi(s)
+        ("paper", "official")
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)

@@ -1,7 +1,13 @@
 """Exact behavioural metrics on finite MDPs (pi-bisimulation, MICo, shift-MICo, RAP), solved to a
 tolerance by fixed-point iteration: the oracle for what the networks learn. See docs/metrics.md."""
 from sb3_rap.metrics.bisimulation import bisimulation_metric, bisimulation_operator, wasserstein1
-from sb3_rap.metrics.learned import LearnedComparison, compare_to_exact, pairwise_distances, train_rap_encoder
+from sb3_rap.metrics.learned import (
+    LearnedComparison,
+    compare_to_exact,
+    pairwise_distances,
+    train_metric_encoder,
+    train_rap_encoder,
+)
 from sb3_rap.metrics.mdp import FiniteMDP, Transitions
 from sb3_rap.metrics.mico import (
     expected_abs_reward_gap,
@@ -35,6 +41,7 @@ __all__ = [
     "random_mdp",
     "shift_mico_metric",
     "shift_mico_operator",
+    "train_metric_encoder",
     "train_rap_encoder",
     "wasserstein1",
 ]

@@ -1,4 +1,4 @@
-"""Learned embedding distances beside the exact metric, and a RAP-loss-only trainer on a finite MDP.
+"""Learned embedding distances beside the exact metric, and an objective-only trainer on a finite MDP.
 
 What is compared: distinct pairs (i < j) only. The embedding distance of Def. 5.4,
 ``||x||^2 + ||y||^2 + k theta(x, y)``, fixes the self-distance to ``2 ||x||^2`` (Lemma 5.5), a
@@ -22,7 +22,7 @@ from stable_baselines3.common.utils import polyak_update
 from sb3_rap.metrics.mdp import FiniteMDP
 from sb3_rap.metrics.rap import rap_metric
 from sb3_rap.nn.encoders import VectorEncoder
-from sb3_rap.objectives.base import MetricBatch
+from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
 from sb3_rap.objectives.rap import RAPObjective
 
 Distance = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
@@ -110,12 +110,9 @@ def train_rap_encoder(
     seed: int = 0,
 ) -> VectorEncoder:
     """Train a ``VectorEncoder`` with the RAP objective alone (Eq. 15 with the learned reward and
-    dynamics heads) on transitions ``(s, a ~ pi, r, s')`` sampled from ``mdp``.
-
-    As in ``MetricSAC``: one pass of the online encoder on s, a target encoder (soft-updated with
-    ``encoder_tau`` each step) for ``z_next = phi_bar(s')``, one optimiser over encoder and heads.
-    Actions are fed to the dynamics head one-hot. Rewards carry the MDP's own noise
-    (``mdp.reward_var``), the noise the exact metrics and ``reward_variance`` account for.
+    dynamics heads, next-state term from the target encoder as in ``RAPSAC``'s default) on
+    transitions ``(s, a ~ pi, r, s')`` sampled from ``mdp``: :func:`train_metric_encoder` with
+    vector observations.
 
     :param mdp: the MDP to sample from
     :param observations: vector observation of state s at row s, (S, d)
@@ -129,22 +126,61 @@ def train_rap_encoder(
     :param seed: seeds torch (networks, pairing) and the sampling
     """
     torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
     obs = torch.as_tensor(observations, dtype=torch.float32)
     space = gym.spaces.Box(-np.inf, np.inf, tuple(obs.shape[1:]), np.float32)
     encoder = VectorEncoder(space, features_dim, hidden=(hidden,))
-    target = copy.deepcopy(encoder).requires_grad_(False)
     objective = RAPObjective(features_dim, mdp.n_actions, angle_weight=angle_weight, hidden=hidden)
+    return train_metric_encoder(
+        mdp, encoder, objective, lambda states, rng: obs[states], steps=steps, learning_rate=learning_rate,
+        batch_size=batch_size, encoder_tau=encoder_tau, seed=seed,
+    )
+
+
+def train_metric_encoder(
+    mdp: FiniteMDP,
+    encoder: torch.nn.Module,
+    objective: AuxiliaryObjective,
+    observe: Callable[[np.ndarray, np.random.Generator], torch.Tensor],
+    steps: int = 2000,
+    learning_rate: float = 3e-4,
+    batch_size: int = 256,
+    encoder_tau: float = 0.05,
+    seed: int = 0,
+) -> torch.nn.Module:
+    """Train ``encoder`` with an auxiliary objective alone (RAP's, MICo's, ...; no RL) on transitions
+    ``(s, a ~ pi, r, s')`` sampled from ``mdp``.
+
+    As in ``MetricSAC``: one pass of the online encoder on s, a target encoder (soft-updated with
+    ``encoder_tau`` each step) for ``phi_bar(s')`` and ``phi_bar(s)``, one optimiser over encoder and
+    heads. Actions are fed one-hot. Rewards carry the MDP's own noise (``mdp.reward_var``), the noise the
+    exact metrics and ``reward_variance`` account for.
+
+    :param mdp: the MDP to sample from
+    :param encoder: the encoder phi to train, observations -> (B, n)
+    :param objective: the objective, built for n and ``mdp.n_actions``
+    :param observe: ``observe(states, rng)``: observations of a batch of state indices (e.g. rows of a
+        table, or renders over a random background)
+    :param steps: gradient steps
+    :param learning_rate: Adam learning rate
+    :param batch_size: transitions per step
+    :param encoder_tau: soft-update rate of the target encoder (tau_phi)
+    :param seed: seeds torch (networks, pairing) and the sampling
+    :return: the trained online encoder
+    """
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    target = copy.deepcopy(encoder).requires_grad_(False)
     optimizer = torch.optim.Adam([*encoder.parameters(), *objective.parameters()], lr=learning_rate)
     one_hot = torch.eye(mdp.n_actions)
     for _ in range(steps):
         sample = mdp.sample(batch_size, rng)
+        obs, next_obs = observe(sample.states, rng), observe(sample.next_states, rng)
         with torch.no_grad():
-            z_next = target(obs[sample.next_states])
+            z_target, z_next = target(torch.cat([obs, next_obs])).split(batch_size)
         batch = MetricBatch(
-            z=encoder(obs[sample.states]),
+            z=encoder(obs),
             z_next=z_next,
-            z_target=None,
+            z_target=z_target,
             actions=one_hot[sample.actions],
             rewards=torch.as_tensor(sample.rewards, dtype=torch.float32)[:, None],
             dones=torch.zeros(batch_size, 1),

@@ -62,7 +62,7 @@ def chain_world(
     gamma: float = 0.5,
     p_right: float = 0.7,
     reward_scale: float = 1.0,
-    reward_std: float = 0.0,
+    reward_std: float | np.ndarray = 0.0,
 ) -> FiniteMDP:
     """States 0 .. n-1 on a line; actions left and right move one state (the ends stay put).
 
@@ -73,8 +73,12 @@ def chain_world(
     :param gamma: discount
     :param p_right: pi(right | s) for every s
     :param reward_scale: reward of landing on the last state
-    :param reward_std: standard deviation of the Gaussian reward noise
+    :param reward_std: standard deviation of the Gaussian reward noise: one value, or one per state
+        (the noise of the rewards paid in that state)
     """
+    std = np.asarray(reward_std, dtype=np.float64)
+    if std.ndim not in (0, 1) or (std.ndim == 1 and std.shape != (n_states,)):
+        raise ValueError(f"reward_std must be a number or one value per state ({n_states}), got shape {std.shape}")
     P = np.zeros((n_states, 2, n_states))
     R = np.zeros((n_states, 2))
     for s in range(n_states):
@@ -84,7 +88,8 @@ def chain_world(
             R[s, a] = reward_scale * t / (n_states - 1)
     pi = np.tile([1.0 - p_right, p_right], (n_states, 1))
     features = np.arange(n_states, dtype=np.float64)[:, None]
-    return FiniteMDP(P, R, pi, gamma, reward_var=np.full_like(R, reward_std**2), features=features)
+    reward_var = np.broadcast_to((std**2).reshape(-1, 1), R.shape).copy()
+    return FiniteMDP(P, R, pi, gamma, reward_var=reward_var, features=features)
 
 
 def random_mdp(

@@ -18,6 +18,9 @@ class RAPObjective(AuxiliaryObjective):
 
     - L_r: Gaussian NLL of the buffer reward under r_psi(phi(s)) (App. B.1.2).
     - L_P: Gaussian NLL of the stop-gradient next embedding phi_bar(s') under P_eta(phi(s), a).
+    - The next-state term is a target without gradient: the dynamics head's prediction from the
+      target encoder's phi_bar(s) (``next_state_encoder="target"``) or from phi(s) ("online", Eq. 15
+      as printed).
     - L_RAP: Eq. 15 over pairs (i, perm(i)). Next states are the dynamics head's predicted means
       (``next_state_distance="rap"``: the RAP distance of the means, as the paper;
       ``"w2"``: the released code's per-dimension W2 of the predicted Gaussians), or, with
@@ -39,7 +42,7 @@ class RAPObjective(AuxiliaryObjective):
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
     :param residual_dynamics: the dynamics mean is ``z + MLP(z, a)`` (see ``RAPSAC``)
     :param next_state_encoder: which encoder embeds s before the dynamics model predicts the next
-        state of the RAP target: "online" phi(s) or "target" phi_bar(s)
+        state of the RAP target: "target" phi_bar(s) (needs ``batch.z_target``) or "online" phi(s)
     """
 
     def __init__(
@@ -58,7 +61,7 @@ class RAPObjective(AuxiliaryObjective):
         reward_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         residual_dynamics: bool = True,
-        next_state_encoder: str = "online",
+        next_state_encoder: str = "target",
     ) -> None:
         super().__init__()
         if next_state_distance not in NEXT_STATE_DISTANCES:
