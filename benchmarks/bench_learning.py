@@ -27,9 +27,10 @@ STATE_METHODS = (
 # Shared by every method on the state tasks (the issue's protocol for Pendulum).
 STATE_KWARGS = dict(learning_rate=1e-3, learning_starts=500, batch_size=128, policy_kwargs=dict(net_arch=[256, 256]))
 # Distracted DMC (natural video, evaluated on the held-out footage), sized for a CPU.
-PIXEL_TASKS = ("DMC-cartpole-swingup-natural-v0",)
+PIXEL_TASKS = ("PixelPendulum-natural-v0", "DMC-cartpole-swingup-natural-v0")
 PIXEL_METHODS = ("pixelsac", "rapsac", "micosac")
-PIXEL_ENV = dict(image_size=64, fast_render=True)
+PIXEL_ENV = {"PixelPendulum-natural-v0": dict(image_size=48),
+             "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True)}
 PIXEL_KWARGS = dict(
     learning_rate=1e-3, learning_starts=1000, batch_size=128, buffer_size=100_000, mixed_precision=True,
     policy_kwargs=dict(net_arch=[256, 256], features_extractor_kwargs=dict(features_dim=50, channels=32)),
@@ -143,7 +144,9 @@ def reference_returns(task: str, episodes: int, env_kwargs: dict) -> dict:
     return {"random": random_return, "best_constant": constant}
 
 
-def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kwargs: dict, eval_env_kwargs: dict) -> None:
+def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kwargs: dict[str, dict],
+             eval_env_kwargs: dict) -> None:
+    """:param env_kwargs: keyword arguments of each task's env (by task id; none for a task not in it)"""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "grid.json").write_text(json.dumps(vars(args), indent=1, default=str))
@@ -154,7 +157,7 @@ def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kw
                 path = out / "runs" / task / method / f"seed{seed}.json"
                 if not path.exists():
                     jobs.append(dict(task=task, method=method, seed=seed, steps=args.steps, eval_freq=args.eval_freq,
-                                     episodes=args.episodes, kwargs=base_kwargs, env_kwargs=env_kwargs,
+                                     episodes=args.episodes, kwargs=base_kwargs, env_kwargs=env_kwargs.get(task, {}),
                                      eval_env_kwargs=eval_env_kwargs, path=str(path)))
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
     start = time.time()
@@ -162,7 +165,7 @@ def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kw
     refs = json.loads(refs_path.read_text()) if refs_path.exists() else {}
     for task in tasks:
         if task not in refs:
-            refs[task] = reference_returns(task, args.episodes, {**env_kwargs, **eval_env_kwargs})
+            refs[task] = reference_returns(task, args.episodes, {**env_kwargs.get(task, {}), **eval_env_kwargs})
     refs_path.write_text(json.dumps(refs, indent=1))
     with ProcessPoolExecutor(args.workers) as pool:
         for done, result in enumerate(pool.map(run_one, jobs), 1):

@@ -14,6 +14,7 @@ EXPECTED = (
      for bg in ("none", "natural", "noise", "color")]
     + ["DMC-v0", "Robosuite-Door-v0", "Robosuite-Door-distracted-v0", "Robosuite-TwoArmPegInHole-v0",
        "Robosuite-TwoArmPegInHole-distracted-v0", "Highway-pixels-v0", "CARLA-Town04-v0"]
+    + [f"PixelPendulum-{bg}-v0" for bg in ("none", "natural", "noise", "color")]
 )
 
 

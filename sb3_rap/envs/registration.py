@@ -19,10 +19,16 @@ def robosuite_id(task: str, distracted: bool) -> str:
     return f"Robosuite-{task}-distracted-v0" if distracted else f"Robosuite-{task}-v0"
 
 
+def pendulum_id(background: str) -> str:
+    """:return: e.g. ``PixelPendulum-natural-v0``"""
+    return f"PixelPendulum-{background}-v0"
+
+
 def env_ids() -> list[str]:
     """:return: every id this package registers"""
     ids = [dmc_id(d, t, b) for d, t in PAPER_TASKS for b in BACKGROUNDS] + ["DMC-v0"]
     ids += [robosuite_id(t, d) for t in ROBOSUITE_TASKS for d in (False, True)]
+    ids += [pendulum_id(b) for b in BACKGROUNDS]
     return ids + ["Highway-pixels-v0", "CARLA-Town04-v0"]
 
 
@@ -42,6 +48,8 @@ def register_envs() -> None:
         for distracted in (False, True):
             _register(robosuite_id(task, distracted), "sb3_rap.envs.robosuite:RobosuiteEnv",
                       task=task, distracted=distracted)
+    for background in BACKGROUNDS:
+        _register(pendulum_id(background), "sb3_rap.envs.pendulum:PixelPendulumEnv", background=background)
     _register("Highway-pixels-v0", "sb3_rap.envs.highway:HighwayPixelsEnv")
     # A CARLA server is not deterministic under a seed (its physics and traffic run on their own).
     _register("CARLA-Town04-v0", "sb3_rap.envs.carla:CarlaEnv", nondeterministic=True, town="Town04")

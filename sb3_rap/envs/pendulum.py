@@ -1,0 +1,132 @@
+"""Gymnasium's Pendulum swing-up from pixels, drawn with numpy over the same distracting backgrounds as
+the DMC envs: a cheap pixel task that a CPU can learn in minutes (docs/envs.md, docs/learning.md).
+
+The physics, reward and 200-step time limit are Gymnasium's ``Pendulum-v1``. One agent step repeats the
+action for ``action_repeat`` physics steps and sums their rewards. The frame is a blue "sky" (background
+by DBC's colour rule) with the orange rod and a grey pivot drawn on it; the background source replaces
+the sky.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.envs.classic_control.pendulum import PendulumEnv
+
+from sb3_rap.envs.backgrounds import BACKGROUNDS, composite, make_background
+from sb3_rap.envs.frame_stack import FrameStacker
+from sb3_rap.envs.splits import check_split, distraction_rng
+
+SKY, ROD, PIVOT = (40, 60, 230), (240, 140, 30), (90, 90, 90)
+
+
+def draw_pendulum(theta: float, size: int) -> np.ndarray:
+    """The pendulum at angle ``theta`` (0 = upright, counter-clockwise positive, as Gymnasium's).
+
+    :param theta: angle in radians
+    :param size: image side length
+    :return: ``(size, size, 3)`` uint8 RGB frame
+    """
+    centre = (size - 1) / 2.0
+    length, half_width = 0.4 * size, max(1.0, 0.06 * size)
+    tip = np.array([centre - length * math.sin(theta), centre - length * math.cos(theta)])  # (x, y), y down
+    ys, xs = np.mgrid[0:size, 0:size].astype(np.float64)
+    # distance of every pixel to the segment centre -> tip
+    seg = tip - centre
+    t = np.clip(((xs - centre) * seg[0] + (ys - centre) * seg[1]) / float(seg @ seg), 0.0, 1.0)
+    dist = np.hypot(xs - (centre + t * seg[0]), ys - (centre + t * seg[1]))
+    frame = np.empty((size, size, 3), np.uint8)
+    frame[:] = SKY
+    frame[dist <= half_width] = ROD
+    frame[np.hypot(xs - centre, ys - centre) <= half_width] = PIVOT
+    return frame
+
+
+class PixelPendulumEnv(gym.Env):
+    """Pendulum swing-up seen as stacked frames over a background.
+
+    :param background: ``"none"`` (blue sky), ``"natural"`` (real video), ``"noise"`` or ``"color"``
+    :param split: ``"train"`` or ``"eval"``: disjoint footage / distinct random streams
+    :param image_size: frames are ``image_size x image_size``
+    :param frame_stack: number of stacked frames in an observation
+    :param action_repeat: physics steps per agent step
+    :param episode_frames: episode length in physics steps (Gymnasium's limit: 200)
+    :param video_dir: footage for ``natural``; ``None`` for ``$SB3_RAP_VIDEO_DIR`` or packaged clips
+    :param max_frames: at most this many video frames per clip and split
+    :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, background: str = "natural", split: str = "train", image_size: int = 48,
+                 frame_stack: int = 3, action_repeat: int = 2, episode_frames: int = 200,
+                 video_dir: str | os.PathLike | None = None, max_frames: int = 1000,
+                 render_mode: str | None = None):
+        if background not in BACKGROUNDS:
+            raise ValueError(f"background must be one of {BACKGROUNDS}, got {background!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        for name, value, low in (("image_size", image_size, 8), ("action_repeat", action_repeat, 1),
+                                 ("episode_frames", episode_frames, 1)):
+            if not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        check_split(split)
+        self.background_kind, self.split, self.image_size = background, split, image_size
+        self.action_repeat, self.episode_frames, self.render_mode = action_repeat, episode_frames, render_mode
+        self.max_episode_steps = math.ceil(episode_frames / action_repeat)
+        self._pendulum = PendulumEnv()
+        self._background = make_background(background, split, image_size, video_dir, max_frames)
+        self._stack = FrameStacker(frame_stack, image_size, image_size)
+        self.observation_space = self._stack.space
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / (self._pendulum.dt * action_repeat))}
+        self._rng: np.random.Generator | None = None
+        self._background_name, self._frames = background, 0
+
+    def _observe(self) -> np.ndarray:
+        frame = draw_pendulum(float(self._pendulum.state[0]), self.image_size)
+        if self._background is not None:
+            frame = composite(frame, self._background.next(self._rng))
+        return frame
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode: a random initial angle and velocity (Gymnasium's), a new background clip.
+
+        :param seed: seeds the initial states and the distraction stream
+        :param options: unused
+        :return: ``(observation, info)``
+        """
+        super().reset(seed=seed)
+        if seed is not None or self._rng is None:
+            physics_seed, distraction_seed = self.np_random.integers(2**31, size=2)
+            self._pendulum.reset(seed=int(physics_seed))
+            self._rng = distraction_rng(int(distraction_seed), self.split)
+        else:
+            self._pendulum.reset()
+        self._frames = 0
+        if self._background is not None:
+            self._background_name = self._background.reset(self._rng)
+        return self._stack.reset(self._observe()), {"background": self._background_name}
+
+    def step(self, action: np.ndarray):
+        """Repeat ``action`` (in ``[-1, 1]``, scaled to Gymnasium's torque bound 2) for ``action_repeat``
+        physics steps, summing the rewards.
+
+        :return: ``(observation, reward, terminated, truncated, info)``
+        """
+        torque = np.clip(np.asarray(action, np.float32), -1.0, 1.0) * self._pendulum.max_torque
+        reward = 0.0
+        for _ in range(self.action_repeat):
+            _, r, _, _, _ = self._pendulum.step(torque)
+            reward += float(r)
+            self._frames += 1
+            if self._frames >= self.episode_frames:
+                break
+        obs = self._stack.push(self._observe())
+        return obs, reward, False, self._frames >= self.episode_frames, {"background": self._background_name}
+
+    def render(self) -> np.ndarray | None:
+        """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""
+        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None
