@@ -21,6 +21,7 @@ DOMAINS = {
     "Robosuite": (1e-3, 100_000, 1, 500_000),
     "CARLA": (1e-3, 100_000, 2, 100_000),
     "Highway": (1e-3, 100_000, 2, 500_000),
+    "PixelPendulum": (5e-4, 1_000_000, 2, 100_000),  # not a paper task: the DMC column, 100K steps
 }
 SHARED = dict(
     batch_size=128, gamma=0.99, tau=0.01, encoder_tau=0.05, ent_coef_learning_rate=1e-4, policy="CnnPolicy"

@@ -83,6 +83,14 @@ Robosuite-Door-distracted-v0: *robosuite
 Robosuite-TwoArmPegInHole-v0: *robosuite
 Robosuite-TwoArmPegInHole-distracted-v0: *robosuite
 
+# Pixel Pendulum (not a paper task, docs/envs.md): the DMC column of Table 2, 100K agent steps
+PixelPendulum-none-v0: &pixel-pendulum
+  <<: *dmc
+  n_timesteps: 100000
+PixelPendulum-natural-v0: *pixel-pendulum
+PixelPendulum-noise-v0: *pixel-pendulum
+PixelPendulum-color-v0: *pixel-pendulum
+
 # Driving
 Highway-pixels-v0: *highway
 CARLA-Town04-v0: *carla
