@@ -27,8 +27,10 @@ STATE_METHODS = (
 # Shared by every method on the state tasks (the issue's protocol for Pendulum).
 STATE_KWARGS = dict(learning_rate=1e-3, learning_starts=500, batch_size=128, policy_kwargs=dict(net_arch=[256, 256]))
 # Distracted DMC (natural video, evaluated on the held-out footage), sized for a CPU.
-PIXEL_TASKS = ("PixelPendulum-natural-v0", "DMC-cartpole-swingup-natural-v0")
-PIXEL_METHODS = ("pixelsac", "rapsac", "micosac")
+# DMC cartpole-swingup is the longer run (--tasks DMC-cartpole-swingup-natural-v0 --steps 50000): on 2 CPU
+# cores it needs hours per run before PixelSAC clears the constant action (docs/learning.md).
+PIXEL_TASKS = ("PixelPendulum-natural-v0",)
+PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac")
 PIXEL_ENV = {"PixelPendulum-natural-v0": dict(image_size=48),
              "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True)}
 PIXEL_KWARGS = dict(
@@ -114,6 +116,8 @@ def run_one(job: dict) -> dict:
     result = {**{k: job[k] for k in ("task", "method", "seed", "steps")}, "curve": curve,
               "final": curve[-1]["return"], "seconds": time.time() - start}
     out.parent.mkdir(parents=True, exist_ok=True)
+    if job.get("save_model"):
+        model.save(out.with_suffix(".zip"))  # for the report's t-SNE
     tmp = out.with_suffix(".tmp")
     tmp.write_text(json.dumps(result))
     os.replace(tmp, out)
@@ -158,7 +162,8 @@ def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kw
                 if not path.exists():
                     jobs.append(dict(task=task, method=method, seed=seed, steps=args.steps, eval_freq=args.eval_freq,
                                      episodes=args.episodes, kwargs=base_kwargs, env_kwargs=env_kwargs.get(task, {}),
-                                     eval_env_kwargs=eval_env_kwargs, path=str(path)))
+                                     eval_env_kwargs=eval_env_kwargs, path=str(path),
+                                     save_model=bool(eval_env_kwargs) and seed == args.seeds[0]))
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
     start = time.time()
     refs_path = out / "references.json"
@@ -212,11 +217,11 @@ def report(out: Path) -> None:
             lines.append(f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] "
                          f"| {rank:.1f} | {cos:.2f} |")
         lines.append("")
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+        fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
         for m in methods:
             curves = [r["curve"] for r in task_runs if r["method"] == m]
             steps = [p["step"] for p in curves[0]]
-            for ax, key in zip(axes, ("return", "effective_rank")):
+            for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
                 ax.plot(steps, np.median(values, 0), label=m)
                 ax.fill_between(steps, np.percentile(values, 25, 0), np.percentile(values, 75, 0), alpha=0.15)
@@ -225,12 +230,39 @@ def report(out: Path) -> None:
                 ax.axhline(ref[key], color="grey", ls=":" if key == "random" else "--", lw=1, label=key.replace("_", " "))
         axes[0].set(title=f"{task}: eval return (median, IQR over seeds)", xlabel="agent steps")
         axes[1].set(title="effective rank of phi(s) on replay batches", xlabel="agent steps")
+        axes[2].set(title="mean pairwise cosine of phi(s)", xlabel="agent steps")
         axes[0].legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(out / f"curves_{task}.png", dpi=90)
         plt.close(fig)
+        lines += tsne_figure(out, task, methods)
     (out / "report.md").write_text("\n".join(lines))
     print("\n".join(lines))
+
+
+def tsne_figure(out: Path, task: str, methods: list[str]) -> list[str]:
+    """t-SNE of each method's saved model (first seed) on held-out footage, coloured by predicted Q."""
+    import gymnasium as gym
+
+    import sb3_rap.envs  # noqa: F401
+    from sb3_rap.experiments.methods import method_class
+    from sb3_rap.experiments.tsne import encode, plot_tsne, rollout, tsne
+
+    grid = json.loads((out / "grid.json").read_text())
+    panels = {}
+    for m in methods:
+        zips = sorted((out / "runs" / task / m).glob("seed*.zip"))
+        if not zips:
+            continue
+        model = method_class(method_spec(m)[0]).load(zips[0], device="cpu")
+        env = gym.make(task, split="eval", **PIXEL_ENV.get(task, {}))
+        observations, backgrounds = rollout(model, env, episodes=2, seed=grid["seeds"][0])
+        latents = encode(model, observations, backgrounds)
+        panels[m] = (tsne(latents.embeddings, seed=0), latents)
+    if not panels:
+        return []
+    path = plot_tsne(panels, out / f"tsne_{task}.png")
+    return [f"![t-SNE]({path.name})", ""]
 
 
 def main() -> None:
@@ -240,7 +272,7 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="+", help=f"default: {STATE_TASKS} / {PIXEL_TASKS}")
     parser.add_argument("--methods", nargs="+", help=f"default: {STATE_METHODS} / {PIXEL_METHODS}")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
-    parser.add_argument("--steps", type=int, default=4000)
+    parser.add_argument("--steps", type=int, help="agent steps per run (default: 4000 state, 5000 pixels)")
     parser.add_argument("--eval-freq", type=int, default=1000)
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
@@ -250,6 +282,7 @@ def main() -> None:
         report(Path(args.out))
         return
     pixels = args.what == "pixels"
+    args.steps = args.steps or (5000 if pixels else 4000)
     tasks = args.tasks or list(PIXEL_TASKS if pixels else STATE_TASKS)
     methods = args.methods or list(PIXEL_METHODS if pixels else STATE_METHODS)
     base = {**(PIXEL_KWARGS if pixels else STATE_KWARGS), **(method_spec("x+" + "+".join(args.set))[1] if args.set else {})}
