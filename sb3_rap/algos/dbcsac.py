@@ -8,9 +8,10 @@ from sb3_rap.objectives.dbc import DBCObjective
 
 
 class DBCSAC(MetricSAC):
-    """SAC from pixels whose encoder is trained by the critic and DBC's losses: the L1
-    bisimulation regression against ``|r_i - r_j| + gamma * W2`` of a learned Gaussian dynamics
-    model, that model's NLL and a reward decoder. See :class:`MetricSAC` for the SAC part and
+    """SAC from pixels whose encoder is trained by the critic and DBC's losses: the bisimulation
+    regression of embedding differences against ``|r_i - r_j| + gamma * W2`` of a learned Gaussian
+    dynamics model (per dimension, as DBC's released code, by default), that model's NLL and a reward
+    decoder. See :class:`MetricSAC` for the SAC part and
     :class:`DBCObjective` for the losses.
 
     The weights are DBC's released configuration: ``bisim_coef`` 0.5, dynamics and reward losses
