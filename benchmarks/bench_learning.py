@@ -205,17 +205,20 @@ def report(out: Path) -> None:
         ref = refs.get(task, {})
         lines += [f"## {task} ({task_runs[0]['steps']} steps, {n_min} seeds; random policy "
                   f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})", "",
-                  "| method | final returns (per seed) | median [95% CI] | IQM [95% CI] | eff. rank (end) | mean cos (end) |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+                  "Diagnostics: medians over seeds at the last evaluation, of phi(s) on a replay batch of 256 "
+                  "(SB3's SAC has no encoder: its flattened observation).", "",
+                  "| method | final returns (per seed) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
         for m in methods:
             ends = [r["curve"][-1] for r in task_runs if r["method"] == m][:n_min]
             rank = np.median([e.get("effective_rank", np.nan) for e in ends])
             cos = np.median([e.get("mean_cosine", np.nan) for e in ends])
+            std = np.median([e.get("dimension_std", np.nan) for e in ends])
             med, iqm = points[m]
             (ml, il), (mh, ih) = intervals[m]
             per_seed = ", ".join(f"{v:.0f}" for v in scores[m][:, 0])
             lines.append(f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] "
-                         f"| {rank:.1f} | {cos:.2f} |")
+                         f"| {rank:.1f} | {cos:.2f} | {std:.2f} |")
         lines.append("")
         fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
         for m in methods:
