@@ -267,7 +267,6 @@ class MetricSAC(SAC):
         logs: dict[str, list[th.Tensor]] = defaultdict(list)
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            _check_finite_rewards(data.rewards)
             self._gradient_step(data, logs)
             self._n_updates += 1
 
@@ -356,6 +355,11 @@ class MetricSAC(SAC):
         if self.objective_optimizer is not None:
             self.objective_optimizer.step()
 
+    def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos) -> None:
+        # rewards are checked here, on the host, as they arrive: no device sync per gradient step
+        _check_finite_rewards(np.asarray(reward), self.num_timesteps)
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
     def _actor_and_alpha_step(self, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
         with self._autocast():
             actions_pi, log_prob = self.actor.action_log_prob_from_features(z)
@@ -386,11 +390,10 @@ def _check_action_space(algo: str, action_space: spaces.Space) -> None:
         )
 
 
-def _check_finite_rewards(rewards: th.Tensor) -> None:
-    if not bool(th.isfinite(rewards).all()):
-        bad = (~th.isfinite(rewards)).sum().item()
+def _check_finite_rewards(rewards: np.ndarray, step: int) -> None:
+    if not np.isfinite(rewards).all():
         raise ValueError(
-            f"{bad} non-finite reward(s) (NaN or inf) in the sampled replay batch: the environment returned "
-            f"them. Fix the environment's reward, or clip/replace it in a wrapper "
+            f"non-finite reward(s) {rewards[~np.isfinite(rewards)].tolist()} (NaN or inf) returned by the "
+            f"environment at step {step}. Fix the environment's reward, or clip/replace it in a wrapper "
             f"(e.g. gymnasium.wrappers.TransformReward) before training."
         )
