@@ -200,7 +200,8 @@ def report(out: Path) -> None:
         scores = {m: np.array([r["final"] for r in task_runs if r["method"] == m])[:, None] for m in methods}
         n_min = min(len(v) for v in scores.values())
         scores = {m: v[:n_min] for m, v in scores.items()}
-        agg = lambda x: np.array([metrics.aggregate_median(x), metrics.aggregate_iqm(x)])  # noqa: E731
+        # median over runs (rliable's aggregate_median is the median over tasks of the run means), IQM
+        agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])  # noqa: E731
         points, intervals = library.get_interval_estimates(scores, agg, reps=2000, random_state=np.random.RandomState(0))
         ref = refs.get(task, {})
         lines += [f"## {task} ({task_runs[0]['steps']} steps, {n_min} seeds; random policy "
