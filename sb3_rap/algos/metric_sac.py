@@ -196,10 +196,10 @@ class MetricSAC(SAC):
         self.policy.critic_target.load_state_dict(self.policy.critic.state_dict())
         if self.ent_coef_optimizer is not None:
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.ent_coef_learning_rate)
-        objective = self._make_objective()
-        if objective is not None:
-            initialise(objective, self.weight_init)
-        self.objective = None if objective is None else objective.to(self.device)
+        self.objective = self._make_objective()
+        if self.objective is not None:
+            initialise(self.objective, self.weight_init)
+            self.objective = self.objective.to(self.device)
         self.objective_optimizer = None
         if self.objective is not None and self._objective_parameters():
             # Algorithm 1 step 8 (and steps 6-7): its own Adam over the encoder and the heads, beside the

@@ -73,12 +73,24 @@ class RAPObjective(AuxiliaryObjective):
         if next_state_encoder not in NEXT_STATE_ENCODERS:
             raise ValueError(f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}")
         self.next_state_encoder = next_state_encoder
-        self.needs_target_embedding = next_state_encoder == "target"
+        # phi_bar(s) feeds the dynamics model's prediction only when the next states are learned
+        self.needs_target_embedding = learned_dynamics and next_state_encoder == "target"
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
         self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics)
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
         return rap_distance(x, y, self.angle_weight)  # Def. 5.4
+
+    def _next_state_distance(self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor) -> Tensor:
+        """The next-state term of Eq. 15 for the pairs (i, j); a target (``rap_loss`` detaches it)."""
+        if not self.learned_dynamics:  # App. D.1 ablation: the sampled next observations
+            return self.distance(batch.z_next, batch.z_next[j])
+        if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
+            with torch.no_grad():
+                mu_p, sigma_p = self.dynamics_head(batch.z_target, batch.actions)
+        if self.next_state_distance == "w2":
+            return per_dim_gaussian_w2(mu_p, sigma_p, mu_p[j], sigma_p[j])
+        return self.distance(mu_p, mu_p[j])
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
@@ -89,18 +101,7 @@ class RAPObjective(AuxiliaryObjective):
 
         j = random_pairs(z.shape[0], z.device)
         d = self.distance(z, z[j])
-        if self.next_state_encoder == "target":
-            # the next-state term as a target: the dynamics model's prediction from phi_bar(s)
-            with torch.no_grad():
-                mu_next, sigma_next = self.dynamics_head(batch.z_target, batch.actions)
-        else:
-            mu_next, sigma_next = mu_p, sigma_p
-        if not self.learned_dynamics:
-            d_next = self.distance(batch.z_next, batch.z_next[j])
-        elif self.next_state_distance == "w2":
-            d_next = per_dim_gaussian_w2(mu_next, sigma_next, mu_next[j], sigma_next[j])
-        else:
-            d_next = self.distance(mu_next, mu_next[j])
+        d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
         r, s = batch.rewards.squeeze(-1), sigma_r.squeeze(-1)
         loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
 
