@@ -105,8 +105,9 @@ def load_checkpoint(
 
 class ResumableCheckpointCallback(BaseCallback):
     """Every ``save_freq`` agent steps, :func:`save_checkpoint` into ``folder``. The schedule follows
-    the model's step counter, so a resumed run keeps it. Checkpoints are taken at the end of a rollout,
-    once its transitions are in the replay buffer (and before the gradient steps that follow it).
+    the model's step counter, so a resumed run keeps it. Checkpoints are taken at the start of a rollout:
+    the previous rollout's transitions are in the replay buffer and its gradient steps are done, which is
+    where a resumed ``learn()`` starts again (a checkpoint at a rollout's end would lose its gradient steps).
 
     :param save_freq: agent steps between checkpoints
     :param folder: the checkpoint folder
@@ -124,7 +125,7 @@ class ResumableCheckpointCallback(BaseCallback):
     def _on_step(self) -> bool:
         return True
 
-    def _on_rollout_end(self) -> None:
+    def _on_rollout_start(self) -> None:
         if self.schedule.due(self.num_timesteps):
             checkpoint = save_checkpoint(self.model, self.folder)
             if self.verbose:
