@@ -68,10 +68,6 @@ def demo(args: argparse.Namespace) -> dict:
     return result
 
 
-GRID_FILE = "grid.yaml"  # the run command's arguments, for `run --out X --resume`
-GRID_ARGS = ("methods", "tasks", "seeds", "timesteps", "conf_dir", "overrides", "set", "sweep")
-
-
 Command = Callable[[argparse.Namespace], object]
 
 
@@ -93,34 +89,25 @@ def _split(text: str | None) -> list[str]:
 
 
 def _grid_args(args: argparse.Namespace) -> dict:
-    """The grid of a run command; with ``--resume`` and no ``--methods``, the one saved in the folder."""
-    from sb3_rap.experiments.config import read_yaml
+    """The grid of a run command; with ``--resume``, the one saved in the folder (see ``grid_file``)."""
+    from sb3_rap.experiments.grid_file import GRID_DEFAULTS, resolve_grid
 
-    path = Path(args.out) / GRID_FILE
-    if args.resume and args.methods is None:
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: nothing to resume; give --methods, --tasks and --seeds")
-        return read_yaml(path)
-    missing = [f"--{name}" for name in ("methods", "tasks") if getattr(args, name) is None]
-    if missing:
-        raise ValueError(f"give {' and '.join(missing)} (comma-separated), e.g. --methods rapsac,pixelsac")
-    try:
-        seeds = [int(seed) for seed in _split(args.seeds)]
-    except ValueError:
-        raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
-    return {
-        "methods": _split(args.methods), "tasks": _split(args.tasks), "seeds": seeds,
-        "timesteps": args.timesteps, "conf_dir": args.conf_dir, "overrides": args.overrides,
-        "set": args.set, "sweep": args.sweep,
-    }
+    given = {key: getattr(args, key) for key in GRID_DEFAULTS}
+    for key in ("methods", "tasks"):
+        given[key] = None if given[key] is None else _split(given[key])
+    if args.seeds is not None:
+        try:
+            given["seeds"] = [int(seed) for seed in _split(args.seeds)]
+        except ValueError:
+            raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    return resolve_grid(given, args.out, args.resume)
 
 
 @_errors_as_messages
 def run(args: argparse.Namespace) -> list[dict]:
     """Expand and check the grid, save it, run it, print the index; exit 1 if a run failed."""
-    import yaml
-
     from sb3_rap.experiments.config import merge, parse_assignments, read_yaml
+    from sb3_rap.experiments.grid_file import save_grid
     from sb3_rap.experiments.runner import run_grid
     from sb3_rap.experiments.spec import RunOptions, expand_grid
 
@@ -135,11 +122,11 @@ def run(args: argparse.Namespace) -> list[dict]:
         grid["timesteps"], overrides_where=" / ".join(filter(None, sources)) or "--timesteps",
     )
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / GRID_FILE).write_text(yaml.safe_dump(grid, sort_keys=False))
+    save_grid(grid, out)
     options = RunOptions(
-        eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
-        diagnostics_freq=args.diagnostics_freq, device=args.device, threads=args.threads,
+        eval_freq=grid["eval_freq"], eval_episodes=grid["eval_episodes"],
+        checkpoint_freq=grid["checkpoint_freq"], diagnostics_freq=grid["diagnostics_freq"],
+        device=args.device, threads=args.threads,
         progress_bar=args.progress_bar, verbose=args.verbose,
     )
     print(f"{len(specs)} runs into {out} ({args.backend} backend)")
@@ -203,18 +190,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="train methods x tasks x seeds into a results folder")
     p.add_argument("--methods", help="comma-separated algorithms: rapsac,pixelsac,micosac,dbcsac,drqsac")
     p.add_argument("--tasks", help="comma-separated env ids, e.g. DMC-cartpole-swingup-natural-v0")
-    p.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
+    p.add_argument("--seeds", help="comma-separated seeds (default 0)")
     p.add_argument("--timesteps", type=int, help="agent steps per run (default: the config's n_timesteps)")
     p.add_argument("--out", required=True, help="results folder")
     p.add_argument("--conf-dir", help="folder of <algo>.yml configs (default: the project's zoo_configs/)")
     p.add_argument("--overrides", help="YAML file of hyperparameters that replace the configs' in every run")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="replace a hyperparameter in every run (dotted keys, YAML values), e.g. "
                         "env_kwargs.image_size=32; repeatable")
-    p.add_argument("--sweep", action="append", default=[], metavar="KEY=[V1,V2]",
+    p.add_argument("--sweep", action="append", metavar="KEY=[V1,V2]",
                    help="run each value (a YAML list) as its own method, labelled algo+KEY=V; repeatable")
-    p.add_argument("--eval-freq", type=int, default=10_000, help="agent steps between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=10)
+    p.add_argument("--eval-freq", type=int, help="agent steps between evaluations (default 10000)")
+    p.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 10)")
     p.add_argument("--checkpoint-freq", type=int,
                    help="agent steps between checkpoints (default --eval-freq; 0: none)")
     p.add_argument("--diagnostics-freq", type=int,
@@ -224,8 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray-address", help="Ray cluster to join, e.g. auto (default: start a local one)")
     p.add_argument("--cpus-per-run", type=float, default=1.0, help="Ray backend: CPUs reserved per run")
     p.add_argument("--resume", action="store_true",
-                   help="skip done runs, continue the others from their checkpoints (without --methods: "
-                        "the grid saved in the folder)")
+                   help="skip done runs, continue the others from their checkpoints, with the grid and "
+                        "options saved in <out>/grid.yaml (giving a different value is an error)")
     p.add_argument("--device", default="auto")
     p.add_argument("--threads", type=int, help="torch threads per run")
     p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True)

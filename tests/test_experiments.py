@@ -3,6 +3,8 @@ runs, resume after a kill, reports, plots and t-SNE on real pixel DMC runs."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -15,6 +17,7 @@ from sb3_rap.cli import main
 from sb3_rap.experiments.config import ConfigError, parse_assignments, resolve_hyperparams
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import load_evaluations
+from sb3_rap.experiments import runner
 from sb3_rap.experiments.runner import run_grid
 from sb3_rap.experiments.spec import RunOptions, expand_grid, parse_sweep
 from sb3_rap.experiments.tsne import Latents, plot_tsne, tsne
@@ -231,55 +234,78 @@ def kill_at_350(spec):
 
 
 @pytest.mark.slow
-def test_a_killed_run_resumes_from_its_checkpoint_to_the_same_total(tmp_path, capsys):
+def test_a_killed_run_resumes_from_its_checkpoint_with_its_options_to_the_same_total(
+    tmp_path, capsys, monkeypatch
+):
     overrides = tmp_path / "tiny.yml"
     overrides.write_text(yaml.safe_dump(TINY))
-    args = [
-        "run",
-        "--methods",
-        "pixelsac",
-        "--tasks",
-        TASK,
-        "--seeds",
-        "0",
-        "--timesteps",
-        "400",
-        "--overrides",
-        str(overrides),
-        "--eval-freq",
-        "100",
-        "--eval-episodes",
-        "1",
-        "--checkpoint-freq",
-        "200",
-        "--threads",
-        "1",
-        "--no-progress-bar",
-        "--out",
-        str(tmp_path / "out"),
-    ]
-    specs = expand_grid(["pixelsac"], [TASK], [0], overrides=TINY, timesteps=400)
-    options = RunOptions(eval_freq=100, eval_episodes=1, checkpoint_freq=200, threads=1)
-    (killed,) = run_grid(specs, options, tmp_path / "out", extra_callbacks=kill_at_350)
-    folder = run_folder(tmp_path / "out", "pixelsac", TASK, 0)
+    out = str(tmp_path / "out")
+    args = ["run", "--out", out, "--threads", "1", "--no-progress-bar"]
+    grid = ["--methods", "pixelsac", "--tasks", TASK, "--timesteps", "400", "--overrides", str(overrides)]
+    grid += ["--eval-freq", "100", "--eval-episodes", "1", "--checkpoint-freq", "200"]
+    monkeypatch.setattr(runner, "run_grid", functools.partial(run_grid, extra_callbacks=kill_at_350))
+    with pytest.raises(SystemExit, match="1 run"):
+        main([*args, *grid])
+    monkeypatch.undo()
+    folder = run_folder(out, "pixelsac", TASK, 0)
+    killed = folder.read_status()
     assert killed["status"] == "failed" and "simulated kill at step 350" in killed["error"]
     assert [r["agent_steps"] for r in read_jsonl(folder.evaluations)] == [100, 200, 300]
     assert read_json(folder.checkpoints / "latest.json")["agent_steps"] == 200
 
-    main([*args, "--resume"])
+    with pytest.raises(SystemExit, match=r"--eval-episodes 10 differs from the saved 1"):
+        main([*args, "--resume", "--eval-episodes", "10"])
+    main([*args, "--resume"])  # the grid and options saved in grid.yaml
     status = folder.read_status()
     assert status["status"] == "done" and status["resumed_from"] == 200 and status["agent_steps"] == 400
     # the evaluation at 300 came after the checkpoint: it is dropped and done again, not duplicated
-    assert [r["agent_steps"] for r in read_jsonl(folder.evaluations)] == [100, 200, 300, 400]
+    rows = read_jsonl(folder.evaluations)
+    assert [(r["agent_steps"], len(r["returns"])) for r in rows] == [(100, 1), (200, 1), (300, 1), (400, 1)]
     assert (folder.logs(200) / "progress.csv").is_file()
     final = PixelSAC.load(folder.final_model, custom_objects={"buffer_size": 1})
-    assert final.num_timesteps == 400 and final._n_updates > 300
+    # as many gradient steps as uninterrupted: one per agent step after learning_starts
+    assert final.num_timesteps == 400 and final._n_updates == 400 - TINY["learning_starts"]
     assert "1 of 1 runs done" in capsys.readouterr().out
 
-    main(["run", "--out", str(tmp_path / "out"), "--resume"])  # the saved grid; a done run is left alone
+    main([*args, "--resume", *grid])  # the same values given again; a done run is left alone
     assert folder.read_status()["seconds"] == status["seconds"]
     with pytest.raises(SystemExit, match="nothing to resume"):
         main(["run", "--out", str(tmp_path / "elsewhere"), "--resume"])
+
+
+class Probe(BaseCallback):
+    """At ``step`` of seed 1: what status.json, index.csv and a report of the grid say while it runs."""
+
+    seen: dict = {}
+
+    def __init__(self, out, step: int) -> None:
+        super().__init__()
+        self.out, self.step = out, step
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps == self.step:
+            index = pd.read_csv(self.out / "index.csv").set_index("seed")
+            Probe.seen.update(
+                status=run_folder(self.out, "pixelsac", TASK, 1).read_status(),
+                index=index[["status", "agent_steps"]].to_dict("index"),
+            )
+            main(["report", str(self.out), "--reps", "50"])
+            Probe.seen["report"] = (self.out / "report" / "report.md").read_text()
+        return True
+
+
+@pytest.mark.slow
+def test_status_and_index_follow_a_running_grid_and_report_on_what_is_done(tmp_path):
+    specs = expand_grid(["pixelsac"], [TASK], [0, 1], overrides=TINY, timesteps=100)
+    options = RunOptions(eval_freq=100, eval_episodes=1, threads=1, status_interval=0)
+    Probe.seen.clear()
+    probe_seed_1 = lambda spec: [Probe(tmp_path, 80)] if spec.seed == 1 else []  # noqa: E731
+    run_grid(specs, options, tmp_path, extra_callbacks=probe_seed_1)
+    status, index, report = Probe.seen["status"], Probe.seen["index"], Probe.seen["report"]
+    assert status["status"] == "running" and status["agent_steps"] == 79  # at the end of the last rollout
+    assert index == {0: {"status": "done", "agent_steps": 100}, 1: {"status": "running", "agent_steps": 79}}
+    assert "Runs not done" in report and f"pixelsac/{TASK}/seed_1" in report
+    assert pd.read_csv(tmp_path / "index.csv")["agent_steps"].tolist() == [100, 100]
 
 
 @pytest.mark.slow

@@ -1,6 +1,7 @@
 """Where a results folder keeps what::
 
-<out>/index.csv                                  one row per run: status, steps, final return, error
+<out>/grid.yaml                                  the grid and options of `sb3-rap run`, for --resume
+<out>/index.csv                                  one row per run, kept current: status, steps, return, error
 <out>/runs/<method>/<task>/seed_<seed>/
     config.yaml          the run: algorithm, task, seed, resolved hyperparameters, options
     status.json          running | done | failed, agent steps, seconds, error

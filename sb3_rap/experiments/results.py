@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from sb3_rap.callbacks.files import read_jsonl
+from sb3_rap.callbacks.files import atomic_write, read_jsonl
 from sb3_rap.experiments.layout import INDEX, run_folders
 
 INDEX_COLUMNS = [
@@ -35,9 +35,10 @@ def load_index(out: str | Path) -> pd.DataFrame:
 
 def write_index(out: str | Path) -> Path:
     """:param out: the results folder
-    :return: ``out/index.csv``, rewritten from the runs' status files"""
+    :return: ``out/index.csv``, rewritten (atomically) from the runs' status files"""
     path = Path(out) / INDEX
-    load_index(out).to_csv(path, index=False)
+    text = load_index(out).to_csv(index=False)
+    atomic_write(path, lambda f: f.write(text.encode()))
     return path
 
 

@@ -84,7 +84,8 @@ def _report(results: Iterable[dict[str, Any]], total: int, bar: bool) -> Iterato
 def _crashed(spec: RunSpec, out: Path, exc: BaseException) -> dict[str, Any]:
     """The status of a run whose worker died (the run could not record its own failure)."""
     text = "".join(traceback.format_exception(exc))
-    return record_failure(run_folder(out, spec.method, spec.task, spec.seed), initial_status(spec), exc, text)
+    folder = run_folder(out, spec.method, spec.task, spec.seed)
+    return record_failure(folder, folder.read_status() or initial_status(spec), exc, text)
 
 
 def _run_pool(

@@ -57,6 +57,8 @@ class RunOptions:
     :param threads: torch threads per run (None: torch's default)
     :param progress_bar: SB3's progress bar for each run
     :param verbose: SB3 verbosity of each run
+    :param status_interval: seconds between updates of a running run's ``status.json`` and the grid's
+        ``index.csv``
     """
 
     eval_freq: int = 10_000
@@ -67,6 +69,7 @@ class RunOptions:
     threads: int | None = None
     progress_bar: bool = False
     verbose: int = 0
+    status_interval: float = 10.0
 
 
 def parse_sweep(items: Sequence[str]) -> list[dict[str, Any]]:

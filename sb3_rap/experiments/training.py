@@ -23,6 +23,8 @@ from sb3_rap.callbacks.checkpoint import latest_checkpoint, load_checkpoint
 from sb3_rap.callbacks.files import atomic_write, read_jsonl, write_jsonl
 from sb3_rap.experiments.layout import RunFolder, run_folder
 from sb3_rap.experiments.methods import method_class
+from sb3_rap.experiments.progress import RunProgressCallback
+from sb3_rap.experiments.results import write_index
 from sb3_rap.experiments.spec import RunOptions, RunSpec
 
 # The evaluation env's seed is the run's seed plus this, so its episodes differ from training's.
@@ -114,7 +116,8 @@ def train_run(
     With ``resume``, a run already ``done`` is left as it is, and one with a checkpoint continues from
     it: model, replay buffer and step counter from the checkpoint, evaluations after it dropped (they
     are repeated), ``learn(..., reset_num_timesteps=False)`` up to the same total. Anything else starts
-    afresh.
+    afresh. While it trains, its ``status.json`` and ``out/index.csv`` are kept current
+    (:class:`~sb3_rap.experiments.progress.RunProgressCallback`).
 
     :param spec: the run
     :param options: what the runs share
@@ -142,13 +145,14 @@ def train_run(
             for stale in (folder.checkpoints, folder.logs_dir):
                 shutil.rmtree(stale, ignore_errors=True)
         else:
-            status["resumed_from"] = checkpoint.agent_steps
+            status["resumed_from"] = status["agent_steps"] = checkpoint.agent_steps
             kept = [
                 row for row in read_jsonl(folder.evaluations) if row["agent_steps"] <= checkpoint.agent_steps
             ]
             write_jsonl(folder.evaluations, kept)
         write_config(folder, spec, options)
         folder.write_status(status)
+        write_index(out)
 
         env, eval_env = make_env(spec, "train"), make_env(spec, "eval")
         envs += [env, eval_env]
@@ -173,6 +177,7 @@ def train_run(
         )
 
         callbacks = _callbacks(model, spec, options, folder, eval_env)
+        callbacks.append(RunProgressCallback(folder, out, options.status_interval))
         callbacks += extra_callbacks(spec) if extra_callbacks is not None else []
         total = int(spec.hyperparams["n_timesteps"])
         model.learn(
@@ -195,6 +200,7 @@ def train_run(
             env.close()
     status["seconds"] = round(time.perf_counter() - start, 1)
     folder.write_status(status)
+    write_index(out)
     return status
 
 
