@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import inspect
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +23,8 @@ from gymnasium.envs.registration import load_env_creator
 from sb3_rap.experiments.methods import METHODS, method_class
 from sb3_rap.experiments.validation import ConfigError, Param, check_kwargs, parameters
 
-# The project's configs, beside the package (an editable install or a checkout).
-DEFAULT_CONF_DIR = Path(__file__).resolve().parents[2] / "zoo_configs"
+# The project's configs: package data (sb3_rap/zoo_configs, also reached as zoo_configs/ in a checkout).
+DEFAULT_CONF_DIR = Path(str(resources.files("sb3_rap") / "zoo_configs"))
 
 # Section keys that rl_zoo3 reads itself; the rest go to the algorithm's constructor.
 ZOO_PARAMS = {
