@@ -19,7 +19,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import is_image_space
-from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
@@ -246,6 +246,19 @@ class MetricSAC(SAC):
         if self.objective_optimizer is not None:
             state_dicts.append("objective_optimizer")
         return state_dicts, variables
+
+    def learn(
+        self: SelfMetricSAC,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: Optional[str] = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfMetricSAC:
+        """SAC's ``learn``; tensorboard runs are named after the algorithm (``RAPSAC_1``, ...) by default."""
+        name = type(self).__name__ if tb_log_name is None else tb_log_name
+        return super().learn(total_timesteps, callback, log_interval, name, reset_num_timesteps, progress_bar)
 
     # ------------------------------------------------------------------ update
     def _autocast(self) -> contextlib.AbstractContextManager:
