@@ -255,6 +255,10 @@ def test_a_killed_run_resumes_from_its_checkpoint_with_its_options_to_the_same_t
 
     with pytest.raises(SystemExit, match=r"--eval-episodes 10 differs from the saved 1"):
         main([*args, "--resume", "--eval-episodes", "10"])
+    specs = expand_grid(["pixelsac"], [TASK], [0], overrides={**TINY, "batch_size": 8}, timesteps=400)
+    options = RunOptions(eval_freq=100, eval_episodes=2, checkpoint_freq=200)
+    with pytest.raises(ValueError, match=r"seed_0: hyperparams .*, eval_episodes 2 \(was 1\)"):
+        run_grid(specs, options, out, resume=True)  # the same check from Python
     main([*args, "--resume"])  # the grid and options saved in grid.yaml
     status = folder.read_status()
     assert status["status"] == "done" and status["resumed_from"] == 200 and status["agent_steps"] == 400

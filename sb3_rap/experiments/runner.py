@@ -16,7 +16,13 @@ from tqdm.auto import tqdm
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import write_index
 from sb3_rap.experiments.spec import RunOptions, RunSpec
-from sb3_rap.experiments.training import ExtraCallbacks, initial_status, record_failure, train_run
+from sb3_rap.experiments.training import (
+    ExtraCallbacks,
+    initial_status,
+    record_failure,
+    resume_conflict,
+    train_run,
+)
 
 BACKENDS = ("local", "ray")
 
@@ -43,7 +49,8 @@ def run_grid(
     :param ray_address: the Ray cluster to join (``ray.init(address=...)``, e.g. ``"auto"``); None starts a
         local one unless Ray is already initialised in this process
     :param cpus_per_run: CPUs Ray reserves for each run
-    :param resume: skip runs already done and continue the others from their latest checkpoint
+    :param resume: skip runs already done and continue the others from their latest checkpoint (with
+        the hyperparameters and ``RESULT_OPTIONS`` they were started with: a difference is a ValueError)
     :param extra_callbacks: more callbacks for each run (must be picklable for a pool or Ray)
     :return: the status records, in the order of ``specs``
     """
@@ -52,6 +59,9 @@ def run_grid(
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     out = Path(out).resolve()
+    conflicts = [c for spec in specs if (c := resume_conflict(spec, options, out))] if resume else []
+    if conflicts:
+        raise ValueError(f"runs to resume were started otherwise: {'; '.join(conflicts)}")
     out.mkdir(parents=True, exist_ok=True)
     args = (out, resume, extra_callbacks)
     if backend == "ray":

@@ -31,6 +31,8 @@ from sb3_rap.experiments.spec import RunOptions, RunSpec
 EVAL_SEED_OFFSET = 10_000
 # Section keys that are not the algorithm's keyword arguments.
 NOT_ALGO_KWARGS = ("n_timesteps", "policy", "env_kwargs")
+# The options a run's results depend on: a resumed run must keep them.
+RESULT_OPTIONS = ("eval_freq", "eval_episodes", "checkpoint_freq", "diagnostics_freq")
 
 ExtraCallbacks = Callable[[RunSpec], list[BaseCallback]]
 
@@ -101,6 +103,24 @@ def read_spec(folder: RunFolder) -> RunSpec:
     return RunSpec(
         config["method"], config["algo"], config["task"], int(config["seed"]), config["hyperparams"]
     )
+
+
+def resume_conflict(spec: RunSpec, options: RunOptions, out: str | Path) -> str | None:
+    """:param spec: a run to resume
+    :param options: the options it would resume with
+    :param out: the results folder
+    :return: what differs from the run's ``config.yaml`` (hyperparameters, ``RESULT_OPTIONS``), for a run
+        that would continue from a checkpoint; else None"""
+    folder = run_folder(out, spec.method, spec.task, spec.seed)
+    status = folder.read_status()
+    if status is None or status["status"] == "done" or latest_checkpoint(folder.checkpoints) is None:
+        return None
+    saved = yaml.safe_load(folder.config.read_text())
+    then = {"hyperparams": saved["hyperparams"], **{key: saved["options"][key] for key in RESULT_OPTIONS}}
+    now = {"hyperparams": spec.hyperparams, **{key: getattr(options, key) for key in RESULT_OPTIONS}}
+    now = json.loads(json.dumps(now))  # as config.yaml holds it (tuples as lists)
+    changed = [f"{key} {now[key]!r} (was {then[key]!r})" for key in now if now[key] != then[key]]
+    return f"{spec.run_id}: {', '.join(changed)}" if changed else None
 
 
 def train_run(
