@@ -31,4 +31,5 @@ def test_registration_is_idempotent_as_rl_zoo_imports_the_package():
     register_envs()
     assert dict(gym.registry) == before
     kwargs = gym.spec("DMC-cheetah-run-natural-v0").kwargs
-    assert kwargs == {"domain": "cheetah", "task": "run", "background": "natural"}
+    fixed = {"domain": "cheetah", "task": "run", "background": "natural"}
+    assert kwargs == {**fixed, "id_kwargs": fixed}  # id_kwargs: the env refuses a contradicting argument

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import inspect
 
+import inspect
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -60,8 +62,8 @@ def test_peer_defines_only_its_objective_or_augmentation(algo):
 def test_peer_options_are_its_objectives_only(algo):
     extra = _signature_options(algo) - _signature_options(MetricSAC)
     assert extra == set(OPTIONS[algo])
-    if algo is PixelSAC:
-        assert "__init__" not in vars(algo)
+    if algo is PixelSAC:  # its __init__ only checks the keywords it passes on (to name PixelSAC in errors)
+        assert list(inspect.signature(algo.__init__).parameters) == ["self", "policy", "env", "kwargs"]
 
 
 def test_options_reach_the_objective_and_the_augmentation():

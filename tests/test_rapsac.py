@@ -217,7 +217,7 @@ def test_official_preset_values_and_override():
     model = tiny_rapsac(preset="official", angle_weight=1e-3)
     assert model.angle_weight == 1e-3 and model.next_state_distance == "w2"
     assert model.objective.reward_head.sigma_max == 1.0 and model.reward_coef == 0.5
-    with pytest.raises(ValueError, match="unknown preset"):
+    with pytest.raises(ValueError, match="preset must be one of 'default', 'paper', 'official', got 'mine'"):
         tiny_rapsac(preset="mine")
 
 

@@ -1,10 +1,11 @@
 """DBCSAC: SAC with the DBC bisimulation loss (Zhang et al. 2021), a peer of RAP in the paper (Sec. 4.2)."""
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.dbc import DBCObjective
+from sb3_rap.validation import DBCSAC_RULES, Rule, check_call
 
 
 class DBCSAC(MetricSAC):
@@ -32,6 +33,8 @@ class DBCSAC(MetricSAC):
     :param kwargs: everything :class:`MetricSAC` takes
     """
 
+    argument_rules: ClassVar[dict[str, Rule]] = DBCSAC_RULES
+
     def __init__(
         self,
         policy: Any,
@@ -45,6 +48,7 @@ class DBCSAC(MetricSAC):
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
+        check_call(DBCSAC, self, locals())
         super().__init__(policy, env, _init_setup_model=False, **kwargs)
         self.bisim_coef = bisim_coef
         self.dynamics_coef = dynamics_coef

@@ -1,12 +1,13 @@
 """DrQSAC: SAC with DrQ's image augmentation (Yarats et al. 2021), a peer of RAP in the paper (Sec. 6)."""
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import torch as th
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.nn.augment import random_shift
+from sb3_rap.validation import DRQSAC_RULES, Rule, check_call
 
 
 class DrQSAC(MetricSAC):
@@ -27,6 +28,8 @@ class DrQSAC(MetricSAC):
     :param kwargs: everything :class:`MetricSAC` takes
     """
 
+    argument_rules: ClassVar[dict[str, Rule]] = DRQSAC_RULES
+
     def __init__(
         self,
         policy: Any,
@@ -36,11 +39,14 @@ class DrQSAC(MetricSAC):
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
-        if int(n_augmentations) < 1:
-            raise ValueError(f"n_augmentations must be >= 1, got {n_augmentations}")
-        if int(image_pad) < 0:
-            raise ValueError(f"image_pad must be >= 0, got {image_pad}")
+        check_call(DrQSAC, self, locals())
         super().__init__(policy, env, _init_setup_model=False, **kwargs)
+        shape = self.observation_space.shape if self.observation_space is not None else ()
+        if len(shape) == 3 and image_pad >= min(shape[1:]):  # a shift by the whole image leaves no content
+            raise ValueError(
+                f"{type(self).__name__}: image_pad must be an integer in [0, {min(shape[1:]) - 1}] for "
+                f"{shape[1]}x{shape[2]} images, got {image_pad} (DrQ: 4 for 84x84)"
+            )
         self.image_pad = int(image_pad)
         self.n_augmentations = int(n_augmentations)
         if _init_setup_model:

@@ -24,8 +24,16 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.buffers import FrameStackReplayBuffer
-from sb3_rap.nn.init import WEIGHT_INITS, initialise
+from sb3_rap.nn.init import initialise
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
+from sb3_rap.validation import (
+    ALGORITHM_RULES,
+    Rule,
+    check_call,
+    check_observation_space,
+    check_policy,
+    check_policy_kwargs,
+)
 
 SelfMetricSAC = TypeVar("SelfMetricSAC", bound="MetricSAC")
 
@@ -91,6 +99,7 @@ class MetricSAC(SAC):
         "CnnPolicy": MetricCnnPolicy,
         "MlpPolicy": MetricMlpPolicy,
     }
+    argument_rules: ClassVar[dict[str, Rule]] = ALGORITHM_RULES
     policy: MetricSACPolicy
     objective: Optional[AuxiliaryObjective]
     objective_optimizer: Optional[th.optim.Optimizer]
@@ -134,18 +143,14 @@ class MetricSAC(SAC):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
+        # every argument (policy_kwargs included) is checked before the env, buffer or networks are made
+        check_call(MetricSAC, self, locals())
+        owner = type(self).__name__
+        check_policy_kwargs(owner, check_policy(owner, policy, self.policy_aliases), policy_kwargs or {})
         if env is not None:
             env = maybe_make_env(env, verbose)
-            _check_action_space(type(self).__name__, env.action_space)
-        if aux_update not in ("separate", "joint"):
-            raise ValueError(f"aux_update must be 'separate' or 'joint', got {aux_update!r}")
-        if weight_init not in WEIGHT_INITS:
-            raise ValueError(f"weight_init must be one of {WEIGHT_INITS}, got {weight_init!r}")
-        if critic_loss not in ("mse", "huber"):
-            raise ValueError(f"critic_loss must be 'mse' or 'huber', got {critic_loss!r}")
-        for name, value in (("target_update_interval", target_update_interval), ("actor_update_interval", actor_update_interval)):
-            if int(value) < 1:
-                raise ValueError(f"{name} must be >= 1, got {value}")
+            check_observation_space(owner, env.observation_space)
+            _check_action_space(owner, env.action_space)
         super().__init__(
             policy,
             env,

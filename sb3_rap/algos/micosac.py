@@ -1,10 +1,11 @@
 """MICoSAC: SAC with the MICo loss (Castro et al. 2021), a peer of RAP in the paper (Sec. 4.1, Eq. 7)."""
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.mico import MICoObjective
+from sb3_rap.validation import MICOSAC_RULES, Rule, check_call
 
 
 class MICoSAC(MetricSAC):
@@ -25,6 +26,8 @@ class MICoSAC(MetricSAC):
     :param kwargs: everything :class:`MetricSAC` takes
     """
 
+    argument_rules: ClassVar[dict[str, Rule]] = MICOSAC_RULES
+
     def __init__(
         self,
         policy: Any,
@@ -34,6 +37,7 @@ class MICoSAC(MetricSAC):
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
+        check_call(MICoSAC, self, locals())
         super().__init__(policy, env, _init_setup_model=False, **kwargs)
         self.mico_weight = mico_weight
         self.beta = beta

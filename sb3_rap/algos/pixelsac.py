@@ -1,7 +1,10 @@
 """PixelSAC: the paper's pixel SAC baseline ("SAC", Sec. 6) with no auxiliary loss."""
 from __future__ import annotations
 
+from typing import Any
+
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.validation import check_call
 
 
 class PixelSAC(MetricSAC):
@@ -10,3 +13,7 @@ class PixelSAC(MetricSAC):
     It is :class:`MetricSAC` with no objective and no augmentation, named so that a comparison
     changes one word; it takes exactly :class:`MetricSAC`'s arguments.
     """
+
+    def __init__(self, policy: Any, env: Any, **kwargs: Any) -> None:
+        check_call(PixelSAC, self, locals())  # a misspelt keyword names PixelSAC, not MetricSAC.__init__
+        super().__init__(policy, env, **kwargs)

@@ -8,7 +8,7 @@ extractor), so the wiring is owned here.
 """
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, ClassVar, Optional
 
 import torch as th
 from gymnasium import spaces
@@ -18,6 +18,7 @@ from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
 from sb3_rap.nn.encoders import PixelEncoder, VectorEncoder
+from sb3_rap.validation import POLICY_RULES, Rule, check_call
 
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
@@ -66,13 +67,15 @@ class MetricSACPolicy(SACPolicy):
     :param log_std_bounds: actor log-std range (Table 2: [-10, 2])
     :param features_extractor_class: the encoder class
     :param features_extractor_kwargs: its keyword arguments
-    :param normalize_images: divide images by 255
+    :param normalize_images: divide uint8 images by 255; False takes images as they are (float images
+        included, SB3's convention)
     :param optimizer_class: optimiser of actor and critic
     :param optimizer_kwargs: its keyword arguments (no learning rate); None gives Adam ``fused=True``
         (one kernel per step instead of a loop over tensors: ~6x faster steps on CPU)
     :param n_critics: number of Q-networks (clipped double Q: 2)
     """
 
+    argument_rules: ClassVar[dict[str, Rule]] = POLICY_RULES
     actor: BoundedActor
     encoder: BaseFeaturesExtractor
     encoder_target: BaseFeaturesExtractor
@@ -93,6 +96,10 @@ class MetricSACPolicy(SACPolicy):
         n_critics: int = 2,
         **sac_kwargs: Any,
     ) -> None:
+        check_call(MetricSACPolicy, self, locals())
+        if not normalize_images and issubclass(features_extractor_class, PixelEncoder):
+            # SB3's convention (as for its NatureCNN): images taken as they are, float ones included
+            features_extractor_kwargs = {**(features_extractor_kwargs or {}), "normalized_image": True}
         self.log_std_bounds = tuple(log_std_bounds)
         if optimizer_kwargs is None and optimizer_class is th.optim.Adam:
             optimizer_kwargs = {"fused": True}

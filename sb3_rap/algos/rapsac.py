@@ -1,10 +1,11 @@
 """RAPSAC: SAC with the RAP behavioural-metric loss (Chen & Pan, NeurIPS 2022)."""
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, ClassVar, Optional
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.rap import RAPObjective
+from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call
 
 # What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
@@ -72,6 +73,8 @@ class RAPSAC(MetricSAC):
     :param kwargs: everything :class:`MetricSAC` takes
     """
 
+    argument_rules: ClassVar[dict[str, Rule]] = {**RAPSAC_RULES, "preset": OneOf(tuple(PRESETS))}
+
     def __init__(
         self,
         policy: Any,
@@ -95,8 +98,7 @@ class RAPSAC(MetricSAC):
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
-        if preset not in PRESETS:
-            raise ValueError(f"unknown preset {preset!r}; choose one of {sorted(PRESETS)}")
+        check_call(RAPSAC, self, locals())
         given = dict(
             angle_weight=angle_weight, next_state_distance=next_state_distance, rap_huber=rap_huber,
             reward_coef=reward_coef, reward_sigma_bounds=reward_sigma_bounds,

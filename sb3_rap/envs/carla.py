@@ -13,12 +13,14 @@ import importlib
 import math
 import queue
 import socket
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from sb3_rap.envs.frame_stack import FrameStacker
-from sb3_rap.envs.splits import check_split, distraction_rng
+from sb3_rap.envs.splits import distraction_rng
+from sb3_rap.validation import CARLA_RULES, check_call, check_id_kwargs
 
 CAMERA_YAWS = (-120.0, -60.0, 0.0, 60.0, 120.0)  # left to right, degrees (CARLA yaw turns clockwise)
 WEATHERS = ("ClearNoon", "CloudyNoon", "WetNoon", "WetCloudyNoon", "MidRainyNoon", "HardRainNoon",
@@ -60,18 +62,20 @@ class CarlaEnv(gym.Env):
     :param split: ``"train"`` or ``"eval"``: distinct random streams for the weather
     :param traffic_manager_port: port of CARLA's traffic manager
     :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
+    :param id_kwargs: the arguments a registered id fixes (set by the registration, refused if contradicted)
     """
 
+    argument_rules = CARLA_RULES
     metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, host: str = "localhost", port: int = 2000, timeout: float = 10.0, town: str = "Town04",
                  image_size: int = 84, fov: float = 60.0, frame_stack: int = 3, action_repeat: int = 8,
                  episode_frames: int = 1000, frame_seconds: float = 0.05, num_vehicles: int = 20,
                  collision_penalty: float = 1e-4, steer_penalty: float = 1.0, split: str = "train",
-                 traffic_manager_port: int = 8000, render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        check_split(split)
+                 traffic_manager_port: int = 8000, render_mode: str | None = None,
+                 id_kwargs: dict[str, Any] | None = None):
+        check_call(CarlaEnv, self, locals())
+        check_id_kwargs(type(self).__name__, id_kwargs, locals())
         self.split, self.render_mode = split, render_mode
         self.image_size, self.fov, self.num_vehicles = image_size, fov, num_vehicles
         self.action_repeat, self.episode_frames = action_repeat, episode_frames

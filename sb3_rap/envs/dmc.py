@@ -7,14 +7,16 @@ from __future__ import annotations
 
 import math
 import os
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from sb3_rap.envs.backgrounds import BACKGROUNDS, composite, make_background
+from sb3_rap.envs.backgrounds import composite, make_background
 from sb3_rap.envs.frame_stack import FrameStacker
 from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
-from sb3_rap.envs.splits import check_split, distraction_rng
+from sb3_rap.envs.splits import distraction_rng
+from sb3_rap.validation import DMC_RULES, check_call, check_id_kwargs
 
 # Table 3 of the paper; other tasks default to DEFAULT_ACTION_REPEAT.
 ACTION_REPEAT = {("cartpole", "swingup"): 8, ("cheetah", "run"): 4, ("finger", "spin"): 2,
@@ -53,27 +55,29 @@ class DMCEnv(gym.Env):
     :param max_frames: at most this many video frames per clip and split
     :param max_videos: use only the first this many clips (by name)
     :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
+    :param id_kwargs: the arguments a registered id fixes (set by the registration, refused if contradicted)
     """
 
+    argument_rules = DMC_RULES
     metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, domain: str, task: str, background: str = "none", split: str = "train",
                  image_size: int = 84, frame_stack: int = 3, action_repeat: int | None = None,
                  episode_frames: int = 1000, camera_id: int | None = None, fast_render: bool = False,
                  video_dir: str | os.PathLike | None = None, max_frames: int = 1000,
-                 max_videos: int | None = None, render_mode: str | None = None):
-        if background not in BACKGROUNDS:
-            raise ValueError(f"background must be one of {BACKGROUNDS}, got {background!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        check_split(split)
+                 max_videos: int | None = None, render_mode: str | None = None,
+                 id_kwargs: dict[str, Any] | None = None):
+        check_call(DMCEnv, self, locals())
+        check_id_kwargs(type(self).__name__, id_kwargs, locals())
         suite = _load_suite()
         if (domain, task) not in suite.ALL_TASKS:
             raise ValueError(f"unknown dm_control task {domain}-{task}; choose from "
                              + ", ".join(f"{d}-{t}" for d, t in suite.ALL_TASKS))
         self.domain, self.task, self.background_kind, self.split = domain, task, background, split
         self.image_size, self.render_mode = image_size, render_mode
-        self.action_repeat = action_repeat or ACTION_REPEAT.get((domain, task), DEFAULT_ACTION_REPEAT)
+        if action_repeat is None:
+            action_repeat = ACTION_REPEAT.get((domain, task), DEFAULT_ACTION_REPEAT)
+        self.action_repeat = action_repeat
         self.episode_frames = episode_frames
         self.camera_id = camera_id if camera_id is not None else (2 if domain == "quadruped" else 0)
         self.max_episode_steps = math.ceil(episode_frames / self.action_repeat)

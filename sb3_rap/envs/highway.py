@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_rap.envs.frame_stack import FrameStacker
-from sb3_rap.envs.splits import check_split
+from sb3_rap.validation import HIGHWAY_RULES, check_call
 
 VIEW_METRES = 50.0  # road length shown across the image
 
@@ -31,15 +31,14 @@ class HighwayPixelsEnv(gym.Env):
     :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
     """
 
+    argument_rules = HIGHWAY_RULES
     metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, image_size: int = 84, frame_stack: int = 3, lanes: int = 4, vehicles: int = 50,
                  episode_steps: int = 600, policy_frequency: int = 5, simulation_frequency: int = 5,
                  distance_scale: float = 0.1, collision_penalty: float = 10.0, split: str = "train",
                  render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        check_split(split)
+        check_call(HighwayPixelsEnv, self, locals())
         try:
             from highway_env.envs.highway_env import HighwayEnvFast
         except ModuleNotFoundError as exc:

@@ -10,14 +10,16 @@ from __future__ import annotations
 
 import math
 import os
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.envs.classic_control.pendulum import PendulumEnv
 
-from sb3_rap.envs.backgrounds import BACKGROUNDS, composite, make_background
+from sb3_rap.envs.backgrounds import composite, make_background
 from sb3_rap.envs.frame_stack import FrameStacker
-from sb3_rap.envs.splits import check_split, distraction_rng
+from sb3_rap.envs.splits import distraction_rng
+from sb3_rap.validation import PENDULUM_RULES, check_call, check_id_kwargs
 
 SKY, ROD, PIVOT = (40, 60, 230), (240, 140, 30), (90, 90, 90)
 
@@ -56,23 +58,18 @@ class PixelPendulumEnv(gym.Env):
     :param video_dir: footage for ``natural``; ``None`` for ``$SB3_RAP_VIDEO_DIR`` or packaged clips
     :param max_frames: at most this many video frames per clip and split
     :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
+    :param id_kwargs: the arguments a registered id fixes (set by the registration, refused if contradicted)
     """
 
+    argument_rules = PENDULUM_RULES
     metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, background: str = "natural", split: str = "train", image_size: int = 48,
                  frame_stack: int = 3, action_repeat: int = 2, episode_frames: int = 200,
                  video_dir: str | os.PathLike | None = None, max_frames: int = 1000,
-                 render_mode: str | None = None):
-        if background not in BACKGROUNDS:
-            raise ValueError(f"background must be one of {BACKGROUNDS}, got {background!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        for name, value, low in (("image_size", image_size, 8), ("action_repeat", action_repeat, 1),
-                                 ("episode_frames", episode_frames, 1)):
-            if not isinstance(value, (int, np.integer)) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-        check_split(split)
+                 render_mode: str | None = None, id_kwargs: dict[str, Any] | None = None):
+        check_call(PixelPendulumEnv, self, locals())
+        check_id_kwargs(type(self).__name__, id_kwargs, locals())
         self.background_kind, self.split, self.image_size = background, split, image_size
         self.action_repeat, self.episode_frames, self.render_mode = action_repeat, episode_frames, render_mode
         self.max_episode_steps = math.ceil(episode_frames / action_repeat)

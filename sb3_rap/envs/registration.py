@@ -33,8 +33,10 @@ def env_ids() -> list[str]:
 
 
 def _register(env_id: str, entry_point: str, nondeterministic: bool = False, **kwargs) -> None:
+    # id_kwargs: the env refuses gym.make(env_id, background=...) that contradicts what the id names
     if env_id not in gym.registry:
-        gym.register(id=env_id, entry_point=entry_point, kwargs=kwargs, nondeterministic=nondeterministic)
+        gym.register(id=env_id, entry_point=entry_point, nondeterministic=nondeterministic,
+                     kwargs={**kwargs, "id_kwargs": kwargs} if kwargs else {})
 
 
 def register_envs() -> None:

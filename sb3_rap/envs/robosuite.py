@@ -3,12 +3,15 @@
 """
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
 from sb3_rap.envs.frame_stack import FrameStacker
 from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
-from sb3_rap.envs.splits import check_split, distraction_rng
+from sb3_rap.envs.splits import distraction_rng
+from sb3_rap.validation import ROBOSUITE_RULES, check_call, check_id_kwargs
 
 ROBOTS = {"Door": "Panda", "TwoArmPegInHole": ["Panda", "Panda"]}
 
@@ -27,17 +30,18 @@ class RobosuiteEnv(gym.Env):
     :param reward_shaping: robosuite's dense (shaped) reward
     :param robots: robot(s) for robosuite; ``None`` for Panda arm(s)
     :param render_mode: ``None`` or ``"rgb_array"`` (the newest observed frame)
+    :param id_kwargs: the arguments a registered id fixes (set by the registration, refused if contradicted)
     """
 
+    argument_rules = ROBOSUITE_RULES
     metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, task: str = "Door", distracted: bool = False, split: str = "train",
                  image_size: int = 128, frame_stack: int = 3, camera: str = "agentview", horizon: int = 500,
                  control_freq: int = 20, reward_shaping: bool = True, robots: str | list[str] | None = None,
-                 render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        check_split(split)
+                 render_mode: str | None = None, id_kwargs: dict[str, Any] | None = None):
+        check_call(RobosuiteEnv, self, locals())
+        check_id_kwargs(type(self).__name__, id_kwargs, locals())
         set_default_gl_backend()
         try:
             import mujoco

@@ -113,6 +113,9 @@ def load_footage(split: str, size: int, video_dir: str | os.PathLike | None = No
         clips = packaged_clips()
     else:
         folder = Path(folder).expanduser()
+        if folder.is_file():
+            raise VideoError(f"video_dir {folder} is a file, not a folder: give the folder that holds it "
+                             f"(and the other clips): {_HOW_TO_POINT}")
         if not folder.is_dir():
             raise VideoError(f"video folder {folder} does not exist: {_HOW_TO_POINT}")
         if (folder / "train").is_dir() and (folder / "eval").is_dir():

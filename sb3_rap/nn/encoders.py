@@ -1,13 +1,15 @@
 """State encoders phi: observation -> R^n (paper App. B.3, Table 2)."""
 from __future__ import annotations
 
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import gymnasium as gym
 import torch
 from stable_baselines3.common.preprocessing import get_flattened_obs_dim, is_image_space
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
+
+from sb3_rap.validation import PIXEL_ENCODER_RULES, VECTOR_ENCODER_RULES, Rule, check_call
 
 # Table 2 columns: DMC / Robosuite use the first, the 420x84 driving view the second.
 PAPER_CONV = dict(kernels=(3, 3, 3, 3), channels=32, strides=(2, 1, 1, 1))
@@ -26,7 +28,11 @@ class PixelEncoder(BaseFeaturesExtractor):
     :param kernels: kernel size of each conv layer
     :param channels: output channels of every conv layer
     :param strides: stride of each conv layer
+    :param normalized_image: the images are taken as they are (the policy's ``normalize_images=False``):
+        any dtype and range, e.g. float images already scaled
     """
+
+    argument_rules: ClassVar[dict[str, Rule]] = PIXEL_ENCODER_RULES
 
     def __init__(
         self,
@@ -35,11 +41,19 @@ class PixelEncoder(BaseFeaturesExtractor):
         kernels: Sequence[int] = PAPER_CONV["kernels"],
         channels: int = PAPER_CONV["channels"],
         strides: Sequence[int] = PAPER_CONV["strides"],
+        normalized_image: bool = False,
     ) -> None:
-        if not is_image_space(observation_space, check_channels=False, normalized_image=False):
+        check_call(PixelEncoder, self, locals())
+        if not is_image_space(observation_space, check_channels=False, normalized_image=True):
             raise ValueError(
-                f"PixelEncoder (CnnPolicy) needs an image observation space (uint8 Box of shape (C, H, W)), "
-                f"got {observation_space}. Use 'MlpPolicy' for vector observations."
+                f"PixelEncoder (CnnPolicy) needs a channel-first image observation space (a Box of shape "
+                f"(C, H, W)), got {observation_space}. Use 'MlpPolicy' for vector observations."
+            )
+        if not normalized_image and not is_image_space(observation_space, check_channels=False):
+            raise ValueError(
+                f"PixelEncoder (CnnPolicy) got images that are not uint8 in [0, 255] ({observation_space}), "
+                "which the policy would divide by 255. Give uint8 images, or take the images as they are "
+                "(already scaled) with policy_kwargs=dict(normalize_images=False), as in SB3."
             )
         if len(kernels) != len(strides):
             raise ValueError(f"kernels {tuple(kernels)} and strides {tuple(strides)} must have the same length")
@@ -73,7 +87,10 @@ class VectorEncoder(BaseFeaturesExtractor):
     :param hidden: sizes of the hidden layers before the output Linear
     """
 
+    argument_rules: ClassVar[dict[str, Rule]] = VECTOR_ENCODER_RULES
+
     def __init__(self, observation_space: gym.Space, features_dim: int = 100, hidden: Sequence[int] = (256,)) -> None:
+        check_call(VectorEncoder, self, locals())
         if not isinstance(observation_space, gym.spaces.Box) or is_image_space(observation_space, check_channels=False):
             raise ValueError(
                 f"MlpPolicy's VectorEncoder needs a Box of vectors, got {observation_space}. "
