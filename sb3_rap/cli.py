@@ -1,12 +1,12 @@
-"""Command line (installed as ``sb3-rap``; also ``python -m sb3_rap.cli``):
+"""Command line of sb3-rap (installed as sb3-rap; also python -m sb3_rap.cli):
 
-- ``demo``: train RAPSAC on a distracted DMC task for a short budget and evaluate it;
-- ``run``: methods x tasks x seeds (x sweep values) into a results folder, locally or on Ray;
-- ``report``: tables (Table 1 layout, IQM with bootstrap intervals) and learning curves of a results folder;
-- ``tsne``: t-SNE of the latent space of runs of a results folder (paper App. E);
-- ``check-config``: check zoo_configs files.
+  demo          train RAPSAC on a distracted DMC task for a short budget and evaluate it
+  run           methods x tasks x seeds (x sweep values) into a results folder, locally or on Ray
+  report        tables (Table 1 layout, IQM with bootstrap intervals) and learning curves of a results folder
+  tsne          t-SNE of the latent space of runs of a results folder (paper App. E)
+  check-config  check zoo_configs files (keys, types and values)
 
-See docs/experiments.md.
+sb3-rap <command> --help lists a command's options. See docs/experiments.md.
 """
 from __future__ import annotations
 
@@ -17,12 +17,42 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from sb3_rap.validation import POSITIVE_INT, RUNNER_RULES, Rule, check_arguments
+
 DEMO_ENV = "DMC-cartpole-swingup-natural-v0"
 
 
+Command = Callable[[argparse.Namespace], object]
+
+
+def _errors_as_messages(command: Command) -> Command:
+    """Bad input (a config error, a missing file, a bad value, an unknown env id) ends the command with its
+    message, exit 1."""
+
+    @functools.wraps(command)
+    def wrapped(args: argparse.Namespace) -> object:
+        import gymnasium.error
+
+        try:
+            return command(args)
+        except (ValueError, FileNotFoundError, gymnasium.error.Error) as exc:  # gym's: an unknown env id
+            raise SystemExit(f"sb3-rap {args.command}: error: {exc}") from exc
+
+    return wrapped
+
+
+def _check_options(args: argparse.Namespace, rules: dict[str, Rule]) -> None:
+    """Check command-line values with the rules of what takes them, the message naming the option."""
+    flags = {name: "--" + name.replace("_", "-") for name in rules}
+    check_arguments("", {flags[name]: rule for name, rule in rules.items()},
+                    {flags[name]: getattr(args, name) for name in rules})
+
+
+@_errors_as_messages
 def demo(args: argparse.Namespace) -> dict:
     """Train RAPSAC on a distracted DMC task for a short budget, evaluate it on the held-out
     footage, print the result and save model + result under ``args.out``."""
+    _check_options(args, {"timesteps": POSITIVE_INT, "eval_episodes": POSITIVE_INT})
     import gymnasium as gym
     import torch
     from stable_baselines3.common.evaluation import evaluate_policy
@@ -32,7 +62,6 @@ def demo(args: argparse.Namespace) -> dict:
     from sb3_rap import RAPSAC
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     env_kwargs = dict(image_size=args.image_size)
     env = Monitor(gym.make(args.env, **env_kwargs))
     model = RAPSAC(
@@ -45,6 +74,7 @@ def demo(args: argparse.Namespace) -> dict:
     start = time.perf_counter()
     model.learn(args.timesteps, progress_bar=True)
     train_seconds = time.perf_counter() - start
+    out.mkdir(parents=True, exist_ok=True)
     model.save(out / "rapsac")
 
     eval_env = Monitor(gym.make(args.env, split="eval", **env_kwargs))
@@ -66,22 +96,6 @@ def demo(args: argparse.Namespace) -> dict:
     print(json.dumps(result, indent=2))
     print(f"saved {out / 'rapsac.zip'} and {out / 'result.json'}")
     return result
-
-
-Command = Callable[[argparse.Namespace], object]
-
-
-def _errors_as_messages(command: Command) -> Command:
-    """Bad input (a config error, a missing file, a bad value) ends the command with its message, exit 2."""
-
-    @functools.wraps(command)
-    def wrapped(args: argparse.Namespace) -> object:
-        try:
-            return command(args)
-        except (ValueError, FileNotFoundError) as exc:
-            raise SystemExit(f"sb3-rap {args.command}: error: {exc}") from exc
-
-    return wrapped
 
 
 def _split(text: str | None) -> list[str]:
@@ -121,14 +135,15 @@ def run(args: argparse.Namespace) -> list[dict]:
         grid["methods"], grid["tasks"], grid["seeds"], grid["conf_dir"], overrides, grid["sweep"],
         grid["timesteps"], overrides_where=" / ".join(filter(None, sources)) or "--timesteps",
     )
-    out = Path(args.out)
-    save_grid(grid, out)
-    options = RunOptions(
+    _check_options(args, RUNNER_RULES)
+    options = RunOptions(  # checked: nothing is written before every run and option is
         eval_freq=grid["eval_freq"], eval_episodes=grid["eval_episodes"],
         checkpoint_freq=grid["checkpoint_freq"], diagnostics_freq=grid["diagnostics_freq"],
         device=args.device, threads=args.threads,
         progress_bar=args.progress_bar, verbose=args.verbose,
     )
+    out = Path(args.out)
+    save_grid(grid, out)
     print(f"{len(specs)} runs into {out} ({args.backend} backend)")
     statuses = run_grid(specs, options, out, args.backend, args.workers, args.ray_address, args.cpus_per_run,
                         args.resume)
@@ -170,27 +185,43 @@ def check_config(args: argparse.Namespace) -> None:
         print(f"{path}: {len(check_file(path))} sections ok")
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """Descriptions as written; an option's default after its help, unless it has none (None, off, [])."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False or action.default == []:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="sb3-rap", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="sb3-rap", formatter_class=_HelpFormatter,
+        description="RAP and its peers on Stable-Baselines3: a demo, experiment grids, reports, t-SNE and "
+        "config checks.",
+        epilog="sb3-rap <command> --help lists a command's options; docs/experiments.md has the details.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("demo", help="train RAPSAC on a distracted DMC task (short budget) and evaluate it")
-    p.add_argument("--env", default=DEMO_ENV)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="command")
+    add_parser = functools.partial(sub.add_parser, formatter_class=_HelpFormatter)
+    p = add_parser("demo", help="train RAPSAC on a distracted DMC task (short budget) and evaluate it",
+                   description="Train RAPSAC on a distracted DMC task for a short budget, evaluate it on\n"
+                               "the held-out footage (split eval), save the model and result.json.")
+    p.add_argument("--env", default=DEMO_ENV, help="registered env id (docs/envs.md)")
     p.add_argument("--timesteps", type=int, default=1000, help="agent steps (x action repeat = env frames)")
-    p.add_argument("--learning-starts", type=int, default=250)
-    p.add_argument("--image-size", type=int, default=84)
-    p.add_argument("--eval-episodes", type=int, default=3)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--learning-starts", type=int, default=250,
+                   help="agent steps collected before the first update")
+    p.add_argument("--image-size", type=int, default=84, help="rendered frames are N x N pixels")
+    p.add_argument("--eval-episodes", type=int, default=3, help="evaluation episodes on the held-out footage")
+    p.add_argument("--seed", type=int, default=0, help="seed of the model and the envs")
     p.add_argument("--bf16", action=argparse.BooleanOptionalAction, default=True,
-                   help="bf16 autocast for the updates (default on; --no-bf16 for the fp32 reference)")
-    p.add_argument("--out", default="results/demo")
+                   help="bf16 autocast for the updates (--no-bf16: the fp32 reference)")
+    p.add_argument("--out", default="results/demo", help="folder for rapsac.zip and result.json")
     p.set_defaults(func=demo)
 
-    p = sub.add_parser("run", help="train methods x tasks x seeds into a results folder")
+    p = add_parser("run", help="train methods x tasks x seeds into a results folder")
     p.add_argument("--methods", help="comma-separated algorithms: rapsac,pixelsac,micosac,dbcsac,drqsac")
     p.add_argument("--tasks", help="comma-separated env ids, e.g. DMC-cartpole-swingup-natural-v0")
-    p.add_argument("--seeds", help="comma-separated seeds (default 0)")
+    p.add_argument("--seeds", help="comma-separated seeds (default: 0)")
     p.add_argument("--timesteps", type=int, help="agent steps per run (default: the config's n_timesteps)")
     p.add_argument("--out", required=True, help="results folder")
     p.add_argument("--conf-dir", help="folder of <algo>.yml configs (default: the project's zoo_configs/)")
@@ -200,43 +231,47 @@ def build_parser() -> argparse.ArgumentParser:
                         "env_kwargs.image_size=32; repeatable")
     p.add_argument("--sweep", action="append", metavar="KEY=[V1,V2]",
                    help="run each value (a YAML list) as its own method, labelled algo+KEY=V; repeatable")
-    p.add_argument("--eval-freq", type=int, help="agent steps between evaluations (default 10000)")
-    p.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 10)")
+    p.add_argument("--eval-freq", type=int, help="agent steps between evaluations (default: 10000)")
+    p.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default: 10)")
     p.add_argument("--checkpoint-freq", type=int,
-                   help="agent steps between checkpoints (default --eval-freq; 0: none)")
+                   help="agent steps between checkpoints (default: --eval-freq; 0: none)")
     p.add_argument("--diagnostics-freq", type=int,
-                   help="agent steps between metric diagnostics (default --eval-freq; 0: none)")
-    p.add_argument("--backend", choices=["local", "ray"], default="local")
+                   help="agent steps between metric diagnostics (default: --eval-freq; 0: none)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: this machine (--workers processes); ray: a Ray cluster")
     p.add_argument("--workers", type=int, default=1, help="local backend: runs at once (processes)")
     p.add_argument("--ray-address", help="Ray cluster to join, e.g. auto (default: start a local one)")
     p.add_argument("--cpus-per-run", type=float, default=1.0, help="Ray backend: CPUs reserved per run")
     p.add_argument("--resume", action="store_true",
                    help="skip done runs, continue the others from their checkpoints, with the grid and "
                         "options saved in <out>/grid.yaml (giving a different value is an error)")
-    p.add_argument("--device", default="auto")
-    p.add_argument("--threads", type=int, help="torch threads per run")
-    p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True)
-    p.add_argument("--verbose", type=int, default=0)
+    p.add_argument("--device", default="auto", help="torch device of each run (auto: CUDA when there is one)")
+    p.add_argument("--threads", type=int, help="torch threads per run (default: torch's)")
+    p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True,
+                   help="a progress bar per run (one over the runs with several workers or Ray)")
+    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity of each run: 0, 1 or 2")
     p.set_defaults(func=run)
 
-    p = sub.add_parser("report", help="tables and learning curves of a results folder (into <out>/report)")
+    p = add_parser("report", help="tables and learning curves of a results folder (into <out>/report)")
     p.add_argument("out", help="results folder")
     p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the IQM intervals")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed")
     p.set_defaults(func=report)
 
-    p = sub.add_parser("tsne", help="t-SNE of the latent space of runs, coloured by background and by Q")
+    p = add_parser("tsne", help="t-SNE of the latent space of runs, coloured by background and by Q")
     p.add_argument("out", help="results folder")
     p.add_argument("--task", required=True, help="env id of the runs")
     p.add_argument("--methods", required=True, help="comma-separated run labels, e.g. rapsac,micosac,dbcsac")
     p.add_argument("--seed", type=int, default=0, help="the runs' seed")
     p.add_argument("--episodes", type=int, default=4, help="evaluation-split episodes per model")
-    p.add_argument("--model", choices=["final", "best"], default="final")
+    p.add_argument("--model", choices=["final", "best"], default="final",
+                   help="the run's final model or its best evaluated one")
     p.add_argument("--png", help="output file (default <out>/report/tsne_<task>_seed<seed>.png)")
     p.set_defaults(func=tsne)
 
-    p = sub.add_parser("check-config", help="check zoo_configs/<algo>.yml files (keys and types)")
-    p.add_argument("files", nargs="+")
+    p = add_parser("check-config", help="check zoo_configs/<algo>.yml files (keys, types and values)")
+    p.add_argument("files", nargs="+", metavar="FILE", help="config files named <algo>.yml, e.g. "
+                                                             "zoo_configs/rapsac.yml")
     p.set_defaults(func=check_config)
     return parser
 

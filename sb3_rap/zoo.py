@@ -17,7 +17,8 @@ registering the algorithms in ``rl_zoo3.ALGOS``, with these changes to the comma
 
 rl_zoo3 evaluates the values of ``--env-kwargs``, ``--eval-env-kwargs`` and ``--hyperparams`` as Python
 (``image_size:32 fast_render:True split:"'eval'"``); this module reads ``--env-kwargs`` values as Python
-literals only (``ast.literal_eval``).
+literals only (``ast.literal_eval``), and checks the literal values of ``--hyperparams`` (``dict(...)``
+included) as the config section's would be; both end the command with their message before rl_zoo3 runs.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("-conf", "--conf-file")
     parser.add_argument("--env-kwargs", nargs="+")
     parser.add_argument("--eval-env-kwargs", nargs="+")
+    parser.add_argument("-params", "--hyperparams", nargs="+")
     parser.add_argument("--gym-packages", nargs="+", default=[])
     return parser
 
@@ -75,6 +77,33 @@ def parse_kwargs(items: list[str] | None, option: str) -> dict[str, Any]:
     return result
 
 
+def _value(node: ast.expr) -> Any:
+    """A literal, where a mapping may also be written ``dict(key=value, ...)`` as rl_zoo3 users do."""
+    is_dict_call = isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict"
+    if is_dict_call and not node.args:
+        return {keyword.arg: _value(keyword.value) for keyword in node.keywords}
+    if isinstance(node, (ast.List, ast.Tuple)):
+        items = [_value(item) for item in node.elts]
+        return items if isinstance(node, ast.List) else tuple(items)
+    if isinstance(node, ast.Dict):
+        return {ast.literal_eval(key): _value(value) for key, value in zip(node.keys, node.values)}
+    return ast.literal_eval(node)
+
+
+def parse_hyperparams(items: list[str] | None) -> dict[str, Any]:
+    """:param items: rl_zoo3's ``--hyperparams key:value`` strings
+    :return: those whose value is a literal (``dict(...)`` included), to be checked; rl_zoo3 evaluates the
+        others (Python objects such as ``nn.ReLU``) itself, and the constructors check what they get"""
+    result = {}
+    for item in items or []:
+        key, _, text = item.partition(":")
+        try:
+            result[key] = _value(ast.parse(text, mode="eval").body)
+        except (ValueError, SyntaxError):
+            pass
+    return result
+
+
 def format_kwargs(kwargs: dict[str, Any]) -> list[str]:
     """:return: ``key:value`` strings that rl_zoo3's ``StoreDict`` reads back to ``kwargs``"""
     return [f"{key}:{value!r}" for key, value in kwargs.items()]
@@ -83,15 +112,20 @@ def format_kwargs(kwargs: dict[str, Any]) -> list[str]:
 def train_argv(argv: list[str]) -> list[str]:
     """:param argv: the ``train`` command line
     :return: rl_zoo3's ``train`` command line (see the module docstring)
-    :raises sb3_rap.experiments.validation.ConfigError: for a bad config section or ``--env-kwargs``"""
-    from sb3_rap.experiments.config import check_env_kwargs, config_path, resolve_hyperparams
+    :raises sb3_rap.experiments.validation.ConfigError: for a bad config section, ``--env-kwargs`` or
+        ``--hyperparams`` (checked as the section's overrides)"""
+    from sb3_rap.experiments.config import ConfigError, check_env_kwargs, config_path, resolve_hyperparams
     from sb3_rap.experiments.methods import METHODS
+    from sb3_rap.validation import POSITIVE_INT, check_arguments
 
     known, rest = _parser().parse_known_args(argv)
     if known.algo not in METHODS or known.env is None:
         return _with_env_package(argv, known.gym_packages)
     conf = known.conf_file or str(config_path(known.algo))
-    section = resolve_hyperparams(known.algo, known.env, conf)
+    hyperparams = parse_hyperparams(known.hyperparams)
+    n_envs = hyperparams.pop("n_envs", 1)  # rl_zoo3's, not the algorithm's
+    check_arguments("--hyperparams", {"n_envs": POSITIVE_INT}, {"n_envs": n_envs}, ConfigError)
+    section = resolve_hyperparams(known.algo, known.env, conf, hyperparams, "--hyperparams")
     cli_env = check_env_kwargs(known.env, parse_kwargs(known.env_kwargs, "--env-kwargs"), "--env-kwargs")
     env_kwargs = {**(section.get("env_kwargs") or {}), **cli_env}
     eval_kwargs = (
@@ -100,6 +134,8 @@ def train_argv(argv: list[str]) -> list[str]:
         else {**env_kwargs, "split": "eval"}
     )
     out = [*rest, "--algo", known.algo, "--env", known.env, "--conf-file", conf]
+    if known.hyperparams:
+        out += ["--hyperparams", *known.hyperparams]
     if env_kwargs:
         out += ["--env-kwargs", *format_kwargs(env_kwargs)]
     out += ["--eval-env-kwargs", *format_kwargs(eval_kwargs)]
@@ -134,14 +170,23 @@ def _with_env_package(argv: list[str], packages: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> None:
     """:param argv: ``train ...`` or ``enjoy ...`` (default: ``sys.argv[1:]``)"""
     argv = list(sys.argv[1:] if argv is None else argv)
+    usage = "usage: python -m sb3_rap.zoo train|enjoy [rl_zoo3 options]"
+    if argv[:1] in (["-h"], ["--help"]):
+        print(f"{usage}\n\n{__doc__}")
+        return
     if not argv or argv[0] not in ("train", "enjoy"):
-        raise SystemExit(f"usage: python -m sb3_rap.zoo train|enjoy [rl_zoo3 options]\n\n{__doc__}")
+        given = f"unknown command {argv[0]!r}" if argv else "no command"
+        raise SystemExit(f"{usage}\npython -m sb3_rap.zoo: error: {given}; choose train or enjoy "
+                         "(--help for more; python -m sb3_rap.zoo train --help for rl_zoo3's options)")
     command, rest = argv[0], argv[1:]
     register_algos()
     import rl_zoo3.enjoy
     import rl_zoo3.train
 
-    new_argv = train_argv(rest) if command == "train" else enjoy_argv(rest)
+    try:
+        new_argv = train_argv(rest) if command == "train" else enjoy_argv(rest)
+    except ValueError as exc:  # bad input found before rl_zoo3 runs: the message, no traceback
+        raise SystemExit(f"python -m sb3_rap.zoo {command}: error: {exc}") from exc
     saved, sys.argv = sys.argv, [f"rl_zoo3 {command}", *new_argv]
     try:
         (rl_zoo3.train.train if command == "train" else rl_zoo3.enjoy.enjoy)()

@@ -148,7 +148,8 @@ def test_bad_zoo_input_fails_before_rl_zoo3_runs(tmp_path):
         train_argv(["--algo", "rapsac", "--env", DMC_TASK, "--env-kwargs", "image_sise:32"])
     conf = tmp_path / "my_rapsac.yml"
     conf.write_text(f"{DMC_TASK}:\n  batch_size: 12.5\n")
-    with pytest.raises(ConfigError, match=rf"my_rapsac.yml: {DMC_TASK}: 'batch_size' must be int"):
+    # a message, no traceback
+    with pytest.raises(SystemExit, match=rf"my_rapsac.yml: {DMC_TASK}: 'batch_size' must be int"):
         main(["train", "--algo", "rapsac", "--env", DMC_TASK, "--conf-file", str(conf)])
 
 

@@ -4,7 +4,8 @@ A file maps registered env ids to sections; top-level keys that start with ``_``
 (templates) and are not env ids. A section holds rl_zoo3's ``n_timesteps``, ``policy`` and
 ``env_kwargs``, and keyword arguments of the algorithm (``policy_kwargs`` included). Everything is
 checked against the constructors that will receive it: the algorithm, the policy, the encoder and
-the env. Nothing is evaluated: ``yaml.safe_load`` only.
+the env, keys and types (:mod:`sb3_rap.experiments.validation`), then values with the constructors' own
+rules (:mod:`sb3_rap.validation`). Nothing is evaluated: ``yaml.safe_load`` only.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from gymnasium.envs.registration import load_env_creator
 
 from sb3_rap.experiments.methods import METHODS, method_class
 from sb3_rap.experiments.validation import ConfigError, Param, check_kwargs, parameters
+from sb3_rap.validation import Instance, Int, check_arguments, check_policy_kwargs, rules_of
 
 # The project's configs: package data (sb3_rap/zoo_configs, also reached as zoo_configs/ in a checkout).
 DEFAULT_CONF_DIR = Path(str(resources.files("sb3_rap") / "zoo_configs"))
@@ -61,6 +63,7 @@ POLICY_RESERVED = {
     "sees detached features)",
 }
 EXTRACTOR_RESERVED = {"observation_space": "taken from the env"}
+ZOO_RULES = {"n_timesteps": Int(1), "policy": Instance(str, "a policy alias")}
 
 
 def config_path(algo: str, conf_dir: str | Path | None = None) -> Path:
@@ -131,6 +134,7 @@ def check_section(
     """
     cls = method_class(algo)
     checked = check_kwargs({**parameters(cls), **ZOO_PARAMS}, section, where, cls.__name__, SECTION_RESERVED)
+    check_arguments(where, {**rules_of(cls), **ZOO_RULES}, checked, ConfigError)
     policy = checked.get("policy", policy or "CnnPolicy")
     if policy not in cls.policy_aliases:
         raise ConfigError(f"{where}: policy {policy!r}: choose from {', '.join(cls.policy_aliases)}")
@@ -152,7 +156,9 @@ def check_env_kwargs(env_id: str, kwargs: Mapping[str, Any], where: str) -> dict
     spec = gym.spec(env_id)
     creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
     fixed = {key: f"fixed by the env id {env_id}" for key in spec.kwargs}
-    return check_kwargs(parameters(creator), kwargs, where, creator.__name__, {**fixed, **ENV_RESERVED})
+    checked = check_kwargs(parameters(creator), kwargs, where, creator.__name__, {**fixed, **ENV_RESERVED})
+    check_arguments(where, rules_of(creator), checked, ConfigError)
+    return checked
 
 
 def _check_policy_kwargs(policy_class: type, kwargs: Mapping[str, Any], where: str) -> dict[str, Any]:
@@ -167,6 +173,7 @@ def _check_policy_kwargs(policy_class: type, kwargs: Mapping[str, Any], where: s
             extractor.__name__,
             EXTRACTOR_RESERVED,
         )
+    check_policy_kwargs(where.removesuffix(".policy_kwargs"), policy_class, checked, ConfigError)
     return checked
 
 

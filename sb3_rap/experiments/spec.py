@@ -17,6 +17,7 @@ from sb3_rap.experiments.config import (
     parse_assignment,
     resolve_hyperparams,
 )
+from sb3_rap.validation import RUN_OPTIONS_RULES, check_arguments
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,9 @@ class RunOptions:
     threads: int | None = None
     progress_bar: bool = False
     verbose: int = 0
+
+    def __post_init__(self) -> None:
+        check_arguments(type(self).__name__, RUN_OPTIONS_RULES, vars(self))
     status_interval: float = 10.0
 
 
