@@ -83,7 +83,7 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     batch = _objective_batch()
     total, logs = objective(batch)
 
-    k = options.get("angle_weight", 1e-5)
+    k = options.get("angle_weight", 10.0)
     mu_r, s_r = objective.reward_head(batch.z)
     mu_p, s_p = objective.dynamics_head(batch.z, batch.actions)
     # the next-state term's prediction: from phi(s), or from phi_bar(s) with next_state_encoder="target"

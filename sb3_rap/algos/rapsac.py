@@ -10,11 +10,12 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call
 # What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
 # "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
-# a target as the text after Eq. 15 names it; the literal form broke learning (docs/learning.md).
+# a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
+# norms, so that Def. 5.4 can rank pairs by direction; the literal form broke learning (docs/learning.md).
 # "official": the authors' released code.
 PRESETS: dict[str, dict[str, Any]] = {
     "default": dict(
-        angle_weight=1e-5, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
+        angle_weight=10.0, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
         reward_sigma_bounds=(1e-4, 10.0), critic_loss="mse", max_grad_norm=None,
         next_state_encoder="target", residual_dynamics=False,
     ),
@@ -38,7 +39,9 @@ class RAPSAC(MetricSAC):
 
     ``preset="default"`` is the paper's loss with its next-state term computed as a target: the
     dynamics model predicts from the target encoder's phi_bar(s) (the text after Eq. 15 names
-    phi_bar as the stop-gradient copy). ``preset="paper"`` is Eq. 15 as printed, the prediction from
+    phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is k = 10 instead of 1e-5:
+    with the paper's k the distance reads only norms, cannot rank pairs (docs/learning.md, section 5)
+    and turns a LayerNorm embedding towards one direction on pixels (section 4). ``preset="paper"`` is Eq. 15 as printed, the prediction from
     the online phi(s) that the same loss trains; on Pendulum it learned, peaked and then collapsed
     (docs/learning.md). ``preset="official"`` follows the authors' released code: angle weight 1e-6,
     per-dimension W2 next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL

@@ -52,7 +52,7 @@ class RAPObjective(AuxiliaryObjective):
         rap_coef: float = 0.5,
         dynamics_coef: float = 1e-4,
         reward_coef: float = 1.0,
-        angle_weight: float = 1e-5,
+        angle_weight: float = 10.0,
         reward_correction: bool = True,
         learned_dynamics: bool = True,
         next_state_distance: str = "rap",
@@ -60,7 +60,7 @@ class RAPObjective(AuxiliaryObjective):
         hidden: int = 512,
         reward_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
-        residual_dynamics: bool = True,
+        residual_dynamics: bool = False,
         next_state_encoder: str = "target",
     ) -> None:
         super().__init__()
