@@ -170,3 +170,37 @@ def test_residual_dynamics_keeps_the_first_rap_targets_small():
         losses[residual] = logs["rap_loss"].item()
     assert losses[False] > 1e7  # ~ (2n)^4
     assert losses[True] < 1e-3 * losses[False]
+
+
+def _terminal_batch(dones):
+    """Three transitions with next embeddings (1, 0), (0, 2), (3, 4); pairs (0, 1), (1, 2), (2, 0)."""
+    z_next = torch.tensor([[1.0, 0.0], [0.0, 2.0], [3.0, 4.0]])
+    return MetricBatch(z=torch.zeros(3, 2), z_next=z_next, z_target=z_next.clone(), actions=torch.zeros(3, 1),
+                       rewards=torch.zeros(3, 1), dones=torch.tensor(dones).view(3, 1), gamma=0.9)
+
+
+def test_terminated_next_states_are_the_absorbing_state_at_the_origin():
+    objective = RAPObjective(2, 1, hidden=4, learned_dynamics=False, angle_weight=10.0)
+    j = torch.tensor([1, 2, 0])
+    # 0 and 2 terminate: (0, 1) -> ||(0, 2)||^2 = 4; (1, 2) -> 4; (2, 0) two absorbing states -> 0
+    d = objective._next_state_distance(_terminal_batch([1.0, 0.0, 1.0]), j, None, None)
+    torch.testing.assert_close(d, torch.tensor([4.0, 4.0, 0.0]))
+    # none terminates: Def. 5.4, e.g. (0, 1): 1 + 4 + 10 * pi / 2
+    d = objective._next_state_distance(_terminal_batch([0.0, 0.0, 0.0]), j, None, None)
+    torch.testing.assert_close(d[0], torch.tensor(5.0 + 10.0 * math.pi / 2))
+    torch.testing.assert_close(d, rap_distance(_terminal_batch([0.0] * 3).z_next, _terminal_batch([0.0] * 3).z_next[j], 10.0))
+
+
+@pytest.mark.parametrize("next_state_distance", ["rap", "w2"])
+def test_terminated_predictions_are_the_absorbing_state_too(next_state_distance):
+    objective = RAPObjective(2, 1, hidden=4, next_state_distance=next_state_distance)
+    batch, j = _terminal_batch([1.0, 0.0, 0.0]), torch.tensor([1, 2, 0])
+    with torch.no_grad():
+        mu, sigma = objective.dynamics_head(batch.z_target, batch.actions)
+    d = objective._next_state_distance(batch, j, None, None)
+    if next_state_distance == "w2":  # the point mass at 0: per-dimension sqrt(mu^2 + sigma^2)
+        expected_0 = torch.sqrt(mu[1] ** 2 + sigma[1] ** 2).mean()
+    else:
+        expected_0 = (mu[1] ** 2).sum()
+    torch.testing.assert_close(d[0], expected_0)
+    torch.testing.assert_close(d[1], objective._next_state_distance(_terminal_batch([0.0] * 3), j, None, None)[1])

@@ -82,15 +82,29 @@ class RAPObjective(AuxiliaryObjective):
         return rap_distance(x, y, self.angle_weight)  # Def. 5.4
 
     def _next_state_distance(self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor) -> Tensor:
-        """The next-state term of Eq. 15 for the pairs (i, j); a target (``rap_loss`` detaches it)."""
+        """The next-state term of Eq. 15 for the pairs (i, j); a target (``rap_loss`` detaches it).
+
+        A terminated transition (``dones``, time limits excluded) leads to the absorbing state, which
+        is embedded at the origin: its distance to a next state x is ``||x||^2`` (the angle to 0 is
+        undefined), 0 between two absorbing states; as a Gaussian (W2) it is the point mass at 0.
+        The paper's tasks never terminate, so there this changes nothing.
+        """
+        alive = 1.0 - batch.dones.float()
         if not self.learned_dynamics:  # App. D.1 ablation: the sampled next observations
-            return self.distance(batch.z_next, batch.z_next[j])
+            return self._rap_next_state_distance(batch.z_next * alive, j, alive)
         if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
             with torch.no_grad():
                 mu_p, sigma_p = self.dynamics_head(batch.z_target, batch.actions)
+        mu_p, sigma_p = mu_p * alive, sigma_p * alive
         if self.next_state_distance == "w2":
             return per_dim_gaussian_w2(mu_p, sigma_p, mu_p[j], sigma_p[j])
-        return self.distance(mu_p, mu_p[j])
+        return self._rap_next_state_distance(mu_p, j, alive)
+
+    def _rap_next_state_distance(self, x: Tensor, j: Tensor, alive: Tensor) -> Tensor:
+        """Def. 5.4 between next states x_i and x_j, whose absorbing rows are already at the origin."""
+        norms = x.float().pow(2).sum(-1)
+        both_alive = (alive * alive[j]).squeeze(-1) > 0
+        return torch.where(both_alive, self.distance(x, x[j]), norms + norms[j])
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
