@@ -323,6 +323,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "dynamics_sigma_bounds": SIGMA_BOUNDS,
     "residual_dynamics": optional(FLAG),
     "next_state_encoder": optional(OneOf(NEXT_STATE_ENCODERS)),
+    "absorbing_terminals": FLAG,
     "head_hidden": POSITIVE_INT,
     "critic_loss": optional(ALGORITHM_RULES["critic_loss"]),
     "max_grad_norm": ALGORITHM_RULES["max_grad_norm"],

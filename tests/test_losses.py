@@ -204,3 +204,10 @@ def test_terminated_predictions_are_the_absorbing_state_too(next_state_distance)
         expected_0 = (mu[1] ** 2).sum()
     torch.testing.assert_close(d[0], expected_0)
     torch.testing.assert_close(d[1], objective._next_state_distance(_terminal_batch([0.0] * 3), j, None, None)[1])
+
+
+def test_terminations_can_be_ignored():
+    objective = RAPObjective(2, 1, hidden=4, learned_dynamics=False, absorbing_terminals=False)
+    j = torch.tensor([1, 2, 0])
+    d = objective._next_state_distance(_terminal_batch([1.0, 0.0, 1.0]), j, None, None)
+    torch.testing.assert_close(d, objective._next_state_distance(_terminal_batch([0.0] * 3), j, None, None))

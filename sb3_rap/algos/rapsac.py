@@ -70,6 +70,9 @@ class RAPSAC(MetricSAC):
     :param next_state_encoder: the encoder that embeds s for the dynamics model's next-state
         prediction in the RAP target: "target" phi_bar(s) (preset "default") or "online" phi(s)
         ("paper", "official")
+    :param absorbing_terminals: a terminated transition's next state in the RAP target is the
+        absorbing state, embedded at the origin (ours; the paper's tasks never terminate, so it changes
+        nothing there); False ignores terminations
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -95,6 +98,7 @@ class RAPSAC(MetricSAC):
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         residual_dynamics: Optional[bool] = None,
         next_state_encoder: Optional[str] = None,
+        absorbing_terminals: bool = True,
         head_hidden: int = 512,
         critic_loss: Optional[str] = None,
         max_grad_norm: Optional[float] = None,
@@ -121,6 +125,7 @@ class RAPSAC(MetricSAC):
         self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
         self.residual_dynamics = resolved["residual_dynamics"]
         self.next_state_encoder = resolved["next_state_encoder"]
+        self.absorbing_terminals = absorbing_terminals
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -147,4 +152,5 @@ class RAPSAC(MetricSAC):
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,
             residual_dynamics=self.residual_dynamics,
             next_state_encoder=self.next_state_encoder,
+            absorbing_terminals=self.absorbing_terminals,
         )

@@ -43,6 +43,8 @@ class RAPObjective(AuxiliaryObjective):
     :param residual_dynamics: the dynamics mean is ``z + MLP(z, a)`` (see ``RAPSAC``)
     :param next_state_encoder: which encoder embeds s before the dynamics model predicts the next
         state of the RAP target: "target" phi_bar(s) (needs ``batch.z_target``) or "online" phi(s)
+    :param absorbing_terminals: a terminated transition's next state is the absorbing state (see
+        ``_next_state_distance``); False ignores terminations, as the paper's never-ending tasks allow
     """
 
     def __init__(
@@ -62,6 +64,7 @@ class RAPObjective(AuxiliaryObjective):
         dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
         residual_dynamics: bool = False,
         next_state_encoder: str = "target",
+        absorbing_terminals: bool = True,
     ) -> None:
         super().__init__()
         if next_state_distance not in NEXT_STATE_DISTANCES:
@@ -73,6 +76,7 @@ class RAPObjective(AuxiliaryObjective):
         if next_state_encoder not in NEXT_STATE_ENCODERS:
             raise ValueError(f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}")
         self.next_state_encoder = next_state_encoder
+        self.absorbing_terminals = absorbing_terminals
         # phi_bar(s) feeds the dynamics model's prediction only when the next states are learned
         self.needs_target_embedding = learned_dynamics and next_state_encoder == "target"
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
@@ -89,7 +93,7 @@ class RAPObjective(AuxiliaryObjective):
         undefined), 0 between two absorbing states; as a Gaussian (W2) it is the point mass at 0.
         The paper's tasks never terminate, so there this changes nothing.
         """
-        alive = 1.0 - batch.dones.float()
+        alive = 1.0 - batch.dones.float() if self.absorbing_terminals else torch.ones_like(batch.dones, dtype=torch.float)
         if not self.learned_dynamics:  # App. D.1 ablation: the sampled next observations
             return self._rap_next_state_distance(batch.z_next * alive, j, alive)
         if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
