@@ -23,6 +23,7 @@ STATE_TASKS = ("Pendulum-v1", "InvertedPendulum-v5", "Reacher-v5")
 STATE_METHODS = (
     "sac", "pixelsac", "rapsac", "rapsac+preset=paper", "rapsac+preset=official", "dbcsac+per_dimension=False",
     "rapsac+reward_correction=False", "rapsac+learned_dynamics=False", "micosac", "dbcsac",
+    "rapsac+angle_weight=1e-05", "rapsac+absorbing_terminals=False",  # the default's two departures, undone
 )
 # Shared by every method on the state tasks (the protocol for Pendulum).
 STATE_KWARGS = dict(learning_rate=1e-3, learning_starts=500, batch_size=128, policy_kwargs=dict(net_arch=[256, 256]))
@@ -30,7 +31,7 @@ STATE_KWARGS = dict(learning_rate=1e-3, learning_starts=500, batch_size=128, pol
 # DMC cartpole-swingup is the longer run (--tasks DMC-cartpole-swingup-natural-v0 --steps 50000): on 2 CPU
 # cores it needs hours per run before PixelSAC clears the constant action (docs/learning.md).
 PIXEL_TASKS = ("PixelPendulum-natural-v0",)
-PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac")
+PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac", "rapsac+angle_weight=1e-05")
 PIXEL_ENV = {"PixelPendulum-natural-v0": dict(image_size=48),
              "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True)}
 PIXEL_KWARGS = dict(
