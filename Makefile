@@ -36,6 +36,8 @@ bench: install
 	$(BIN)/python benchmarks/bench_algos.py
 	$(BIN)/python benchmarks/bench_buffer.py
 	$(BIN)/python benchmarks/bench_envs.py
+	$(BIN)/python benchmarks/bench_two_gradients.py
+	$(BIN)/python benchmarks/bench_learn.py
 
 # Learning benchmark (docs/learning.md): state tasks x methods x 5 seeds, then a report; resumable.
 bench-learning: install
