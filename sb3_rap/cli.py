@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from sb3_rap.algos.registry import ALGORITHMS
 from sb3_rap.validation import POSITIVE_INT, RUNNER_RULES, Rule, check_arguments
 
 DEMO_ENV = "DMC-cartpole-swingup-natural-v0"
@@ -219,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=demo)
 
     p = add_parser("run", help="train methods x tasks x seeds into a results folder")
-    p.add_argument("--methods", help="comma-separated algorithms: rapsac,pixelsac,micosac,dbcsac,drqsac")
+    p.add_argument("--methods", help=f"comma-separated algorithms: {','.join(ALGORITHMS)}")
     p.add_argument("--tasks", help="comma-separated env ids, e.g. DMC-cartpole-swingup-natural-v0")
     p.add_argument("--seeds", help="comma-separated seeds (default: 0)")
     p.add_argument("--timesteps", type=int, help="agent steps per run (default: the config's n_timesteps)")

@@ -39,10 +39,10 @@ def register_algos() -> None:
     import rl_zoo3.exp_manager
     import rl_zoo3.train
 
-    from sb3_rap.experiments.methods import METHODS
+    from sb3_rap.algos.registry import ALGORITHMS
 
     for module in (rl_zoo3, rl_zoo3.train, rl_zoo3.exp_manager, rl_zoo3.enjoy):
-        module.ALGOS.update(METHODS)
+        module.ALGOS.update({name: entry.cls for name, entry in ALGORITHMS.items()})
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -115,11 +115,11 @@ def train_argv(argv: list[str]) -> list[str]:
     :raises sb3_rap.experiments.validation.ConfigError: for a bad config section, ``--env-kwargs`` or
         ``--hyperparams`` (checked as the section's overrides)"""
     from sb3_rap.experiments.config import ConfigError, check_env_kwargs, config_path, resolve_hyperparams
-    from sb3_rap.experiments.methods import METHODS
+    from sb3_rap.algos.registry import ALGORITHMS
     from sb3_rap.validation import POSITIVE_INT, check_arguments
 
     known, rest = _parser().parse_known_args(argv)
-    if known.algo not in METHODS or known.env is None:
+    if known.algo not in ALGORITHMS or known.env is None:
         return _with_env_package(argv, known.gym_packages)
     conf = known.conf_file or str(config_path(known.algo))
     hyperparams = parse_hyperparams(known.hyperparams)

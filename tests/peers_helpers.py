@@ -9,11 +9,12 @@ import gymnasium as gym
 from gymnasium.wrappers import TimeLimit
 
 import sb3_rap.envs  # noqa: F401  (registers the env ids)
-from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MICoSAC, PixelSAC
+from sb3_rap import DBCSAC, RAPSAC
+from sb3_rap.algos.registry import ALGORITHMS
 
-# Every algorithm of the comparison, RAP first; PixelSAC is the no-auxiliary-loss baseline.
-ALGOS = [RAPSAC, MICoSAC, DBCSAC, DrQSAC, PixelSAC]
-PEERS = [MICoSAC, DBCSAC, DrQSAC, PixelSAC]
+# Every registered algorithm, RAP first; its peers are the others (PixelSAC: no auxiliary loss).
+ALGOS = [entry.cls for entry in ALGORITHMS.values()]
+PEERS = [algo for algo in ALGOS if algo is not RAPSAC]
 
 # Per-algorithm options that keep the heads tiny (only those with heads take them).
 HEAD_KWARGS = {RAPSAC: dict(head_hidden=32), DBCSAC: dict(head_hidden=32)}

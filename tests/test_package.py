@@ -45,7 +45,7 @@ def test_the_wheel_installed_in_a_fresh_venv_checks_its_configs_and_trains(tmp_p
     site = run(str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])", cwd=tmp_path)
     (Path(site.strip()) / "dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
 
-    code = "import sb3_rap.experiments.config as c; print(c.__file__); print(c.DEFAULT_CONF_DIR)"
+    code = "import sb3_rap.algos.registry as c; print(c.__file__); print(c.DEFAULT_CONF_DIR)"
     where = run(str(python), "-c", code, cwd=tmp_path).split()
     assert all(Path(path).is_relative_to(prefix) for path in where), where
     configs = sorted(Path(where[1]).glob("*.yml"))

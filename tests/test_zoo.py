@@ -7,8 +7,8 @@ import pytest
 
 import sb3_rap.envs
 from sb3_rap import RAPSAC
-from sb3_rap.experiments.config import DEFAULT_CONF_DIR, ConfigError, check_file, config_path
-from sb3_rap.experiments.methods import METHODS
+from sb3_rap.algos.registry import ALGORITHMS, DEFAULT_CONF_DIR
+from sb3_rap.experiments.config import ConfigError, check_file, config_path
 from sb3_rap.zoo import enjoy_argv, main, parse_kwargs, register_algos, train_argv
 
 DMC_TASK = "DMC-cartpole-swingup-natural-v0"
@@ -36,7 +36,7 @@ TINY = [
 
 @pytest.fixture(scope="module")
 def configs():
-    return {algo: check_file(config_path(algo)) for algo in METHODS}
+    return {algo: check_file(config_path(algo)) for algo in ALGORITHMS}
 
 
 def test_every_algorithm_has_a_checked_config_for_every_env(configs):
@@ -46,7 +46,7 @@ def test_every_algorithm_has_a_checked_config_for_every_env(configs):
         assert "<<: *dmc" in config_path(algo).read_text()  # the domains share one template
 
 
-@pytest.mark.parametrize("algo", list(METHODS))
+@pytest.mark.parametrize("algo", list(ALGORITHMS))
 def test_configs_hold_table_2_and_table_3(configs, algo):
     for env_id, section in configs[algo].items():
         domain = next(d for d in DOMAINS if env_id.lower().startswith(d.lower()))
@@ -103,7 +103,7 @@ def test_algorithms_are_registered_where_rl_zoo3_reads_them():
 
     register_algos()
     for module in (rl_zoo3, rl_zoo3.train, rl_zoo3.exp_manager, rl_zoo3.enjoy):
-        assert module.ALGOS["rapsac"] is RAPSAC and set(METHODS) <= set(module.ALGOS)
+        assert module.ALGOS["rapsac"] is RAPSAC and set(ALGORITHMS) <= set(module.ALGOS)
 
 
 def test_train_command_line_merges_env_kwargs_and_evaluates_on_the_eval_split():
@@ -194,7 +194,7 @@ def test_rl_zoo3_trains_robosuite_and_highway_agents_with_their_configs(
 ):
     monkeypatch.chdir(tmp_path)
     _zoo_train(capsys, algo, env_id, "-n 40 --eval-freq -1 --env-kwargs image_size:32", "learning_starts:20")
-    model = METHODS[algo].load(
+    model = ALGORITHMS[algo].cls.load(
         tmp_path / "logs" / algo / f"{env_id}_1" / f"{env_id}.zip", custom_objects={"buffer_size": 1}
     )
     assert model.num_timesteps == 40 and model.observation_space.shape == (9, 32, 32)

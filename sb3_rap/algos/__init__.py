@@ -5,8 +5,10 @@ from sb3_rap.algos.micosac import MICoSAC
 from sb3_rap.algos.pixelsac import PixelSAC
 from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.algos.rapsac import RAPSAC
+from sb3_rap.algos.registry import ALGORITHMS, Algorithm, register
 
 __all__ = [
     "MetricSAC", "MetricSACPolicy", "MetricCnnPolicy", "MetricMlpPolicy",
     "RAPSAC", "MICoSAC", "DBCSAC", "DrQSAC", "PixelSAC",
+    "ALGORITHMS", "Algorithm", "register",
 ]

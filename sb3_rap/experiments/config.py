@@ -13,7 +13,6 @@ from __future__ import annotations
 import copy
 import inspect
 from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -21,12 +20,10 @@ import gymnasium as gym
 import yaml
 from gymnasium.envs.registration import load_env_creator
 
-from sb3_rap.experiments.methods import METHODS, method_class
+from sb3_rap.algos.registry import ALGORITHMS, algorithm
+from sb3_rap.experiments.methods import method_class
 from sb3_rap.experiments.validation import ConfigError, Param, check_kwargs, parameters
 from sb3_rap.validation import Instance, Int, check_arguments, check_policy_kwargs, rules_of
-
-# The project's configs: package data (sb3_rap/zoo_configs, also reached as zoo_configs/ in a checkout).
-DEFAULT_CONF_DIR = Path(str(resources.files("sb3_rap") / "zoo_configs"))
 
 # Section keys that rl_zoo3 reads itself; the rest go to the algorithm's constructor.
 ZOO_PARAMS = {
@@ -68,10 +65,10 @@ ZOO_RULES = {"n_timesteps": Int(1), "policy": Instance(str, "a policy alias")}
 
 def config_path(algo: str, conf_dir: str | Path | None = None) -> Path:
     """:param algo: algorithm name, e.g. ``"rapsac"``
-    :param conf_dir: folder of ``<algo>.yml`` files (default: the project's ``zoo_configs/``)
+    :param conf_dir: folder of ``<algo>.yml`` files (default: the file the algorithm is registered with)
     :return: the path of the algorithm's config file"""
-    method_class(algo)
-    return Path(conf_dir if conf_dir is not None else DEFAULT_CONF_DIR) / f"{algo}.yml"
+    config = algorithm(algo).config
+    return config if conf_dir is None else Path(conf_dir) / config.name
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -182,8 +179,8 @@ def algo_of(path: str | Path) -> str:
     :return: the algorithm name
     :raises ConfigError: when the file name is not an algorithm's"""
     algo = Path(path).stem
-    if algo not in METHODS:
-        raise ConfigError(f"{path}: the file name must be <algo>.yml with algo one of {', '.join(METHODS)}")
+    if algo not in ALGORITHMS:
+        raise ConfigError(f"{path}: the file name must be <algo>.yml with algo one of {', '.join(ALGORITHMS)}")
     return algo
 
 

@@ -118,7 +118,7 @@ def expand_grid(
     :param methods: algorithm names
     :param tasks: env ids
     :param seeds: seeds
-    :param conf_dir: folder of the ``<algo>.yml`` files (default: the project's ``zoo_configs/``)
+    :param conf_dir: folder of the ``<algo>.yml`` files (default: each algorithm's registered file)
     :param overrides: keys that replace the files' values in every run (e.g. from ``--set``)
     :param sweep: ``key=[values]`` items, see :func:`parse_sweep`
     :param timesteps: agent steps per run, replacing ``n_timesteps``
