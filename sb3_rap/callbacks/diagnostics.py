@@ -1,8 +1,7 @@
 """What the encoder learned, measured on replay batches. For every MetricSAC: whether the embeddings
-still spread in many directions (effective rank, mean pairwise cosine, per-dimension std). For the
-metric methods also: the distance between embeddings, the reward head's sigma, the dynamics head's
-error, and how often the value bound ``|V(s_i) - V(s_j)| <= d(s_i, s_j)`` (paper Thm 5.3) fails for the
-critic's values."""
+still spread in many directions (effective rank, mean pairwise cosine, per-dimension std). Beside them,
+what the objective reports of itself (``AuxiliaryObjective.diagnostics``: for a learned metric the
+distance between embeddings, how often the value bound of paper Thm 5.3 fails, its heads)."""
 
 from __future__ import annotations
 
@@ -12,28 +11,14 @@ from torch import Tensor
 
 from sb3_rap.callbacks.schedule import StepSchedule
 from sb3_rap.nn.collapse import collapse_diagnostics
-from sb3_rap.objectives.base import AuxiliaryObjective
-
-
-def bound_violation_rate(value_gaps: Tensor, distances: Tensor) -> float:
-    """:param value_gaps: ``|V(s_i) - V(s_j)|`` per pair
-    :param distances: ``d(s_i, s_j)`` per pair
-    :return: the fraction of pairs whose value gap exceeds their distance"""
-    return float((value_gaps > distances).float().mean())
-
-
-def has_learned_distance(model) -> bool:
-    """:return: whether ``model``'s objective learns a distance (RAP, MICo, DBC; not DrQ or pixel SAC)"""
-    objective = getattr(model, "objective", None)
-    return objective is not None and type(objective).distance is not AuxiliaryObjective.distance
+from sb3_rap.objectives.base import DiagnosticBatch
 
 
 def require_embedding(model) -> None:
     """:raises ValueError: for a model that is not a MetricSAC (no ``policy.embed``)"""
     if not hasattr(getattr(model, "policy", None), "embed"):
         raise ValueError(
-            f"diagnostics need a MetricSAC (RAPSAC, MICoSAC, DBCSAC, DrQSAC, PixelSAC) whose policy embeds "
-            f"observations; got {type(model).__name__}"
+            f"diagnostics need a MetricSAC whose policy embeds observations; got {type(model).__name__}"
         )
 
 
@@ -47,43 +32,28 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
     :param observations: batch of observations (as the replay buffer returns them)
     :param actions: the batch's actions
     :param next_observations: the batch's next observations
-    :return: ``effective_rank``, ``mean_cosine``, ``dimension_std`` of phi(s) (every method); for a
-        learned metric (RAP, MICo, DBC) also ``distance_{mean,std,min,max}``, ``value_gap_mean``,
-        ``bound_violation_rate``, and ``reward_sigma_mean`` / ``dynamics_mse`` where the objective has those heads
+    :return: ``effective_rank``, ``mean_cosine``, ``dimension_std`` of phi(s) (every method), then the
+        objective's own (for a learned metric, RAP, MICo, DBC: ``distance_{mean,std,min,max}``,
+        ``value_gap_mean``, ``bound_violation_rate``, and its heads', e.g. ``reward_sigma_mean``, ``dynamics_mse``)
     """
     require_embedding(model)
     objective, policy = model.objective, model.policy
     with th.no_grad():
         z = policy.embed(observations).float()
         collapse = collapse_diagnostics(z)
-        if not has_learned_distance(model):
+        if objective is None or not objective.learns_distance:  # draws nothing from the random streams
             return collapse
         z_bar = policy.embed(observations, target=True).float()
         j = th.randperm(z.shape[0], device=z.device)
-        d = objective.distance(z, (z_bar if objective.distance_to_target else z)[j]).float()
         pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
         q = policy.min_q(policy.critic, z, pi_actions).reshape(-1)
         alpha = (
             th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else model.ent_coef_tensor
         )
         values = q - alpha.reshape(()) * log_prob.reshape(-1)
-        gaps = (values - values[j]).abs()
-        logs = {
-            **collapse,
-            "distance_mean": float(d.mean()),
-            "distance_std": float(d.std()),
-            "distance_min": float(d.min()),
-            "distance_max": float(d.max()),
-            "value_gap_mean": float(gaps.mean()),
-            "bound_violation_rate": bound_violation_rate(gaps, d),
-        }
-        if hasattr(objective, "reward_head"):
-            logs["reward_sigma_mean"] = float(objective.reward_head(z)[1].mean())
-        if hasattr(objective, "dynamics_head"):
-            z_next = policy.embed(next_observations, target=True).float()
-            mu_next = objective.dynamics_head(z, actions)[0]
-            logs["dynamics_mse"] = float((mu_next - z_next).pow(2).mean())
-    return logs
+        z_next = policy.embed(next_observations, target=True).float()
+        batch = DiagnosticBatch(z=z, z_target=z_bar, z_next=z_next, actions=actions, values=values, pairs=j)
+        return {**collapse, **objective.diagnostics(batch)}
 
 
 class MetricDiagnosticsCallback(BaseCallback):

@@ -9,7 +9,7 @@ from torch import Tensor, nn
 from sb3_rap.nn.distances import gaussian_w2
 from sb3_rap.nn.heads import DynamicsHead
 from sb3_rap.nn.losses import gaussian_nll
-from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch, random_pairs
+from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
 
 class DBCObjective(AuxiliaryObjective):
@@ -41,6 +41,8 @@ class DBCObjective(AuxiliaryObjective):
     :param per_dimension: the released code's per-dimension regression (True) or Eq. 4's full vectors
     """
 
+    learns_distance = True
+
     def __init__(
         self,
         features_dim: int,
@@ -65,6 +67,12 @@ class DBCObjective(AuxiliaryObjective):
         if self.per_dimension:  # the released code's: smooth-L1 per dimension, averaged
             return F.smooth_l1_loss(x.float(), y.float(), reduction="none").mean(-1)
         return (x.float() - y.float()).abs().sum(-1)  # Eq. 4's L1 distance
+
+    def diagnostics(self, batch: DiagnosticBatch) -> dict[str, float]:
+        """The learned distance's (see the base class) and the dynamics model's squared error against
+        phi_bar(s')."""
+        mu_next = self.dynamics_head(batch.z, batch.actions)[0]
+        return {**super().diagnostics(batch), "dynamics_mse": float((mu_next - batch.z_next).pow(2).mean())}
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z

@@ -26,6 +26,7 @@ class MICoObjective(AuxiliaryObjective):
     """
 
     needs_target_embedding = True
+    learns_distance = True
     distance_to_target = True
 
     def __init__(self, mico_weight: float = 0.5, beta: float = 0.1) -> None:

@@ -7,7 +7,7 @@ from torch import Tensor
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
 from sb3_rap.nn.heads import DynamicsHead, RewardHead
 from sb3_rap.nn.losses import gaussian_nll, rap_loss
-from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch, random_pairs
+from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
 NEXT_STATE_DISTANCES = ("rap", "w2")
 NEXT_STATE_ENCODERS = ("online", "target")
@@ -47,6 +47,8 @@ class RAPObjective(AuxiliaryObjective):
         ``_next_state_distance``); False ignores terminations, as the paper's never-ending tasks allow
     """
 
+    learns_distance = True
+
     def __init__(
         self,
         features_dim: int,
@@ -84,6 +86,16 @@ class RAPObjective(AuxiliaryObjective):
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
         return rap_distance(x, y, self.angle_weight)  # Def. 5.4
+
+    def diagnostics(self, batch: DiagnosticBatch) -> dict[str, float]:
+        """The learned distance's (see the base class), the reward head's mean sigma and the dynamics
+        head's squared error against phi_bar(s')."""
+        mu_next = self.dynamics_head(batch.z, batch.actions)[0]
+        return {
+            **super().diagnostics(batch),
+            "reward_sigma_mean": float(self.reward_head(batch.z)[1].mean()),
+            "dynamics_mse": float((mu_next - batch.z_next).pow(2).mean()),
+        }
 
     def _next_state_distance(self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor) -> Tensor:
         """The next-state term of Eq. 15 for the pairs (i, j); a target (``rap_loss`` detaches it).
