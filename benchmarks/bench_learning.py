@@ -17,7 +17,6 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 STATE_TASKS = ("Pendulum-v1", "InvertedPendulum-v5", "Reacher-v5")
 STATE_METHODS = (
@@ -42,12 +41,10 @@ PIXEL_KWARGS = dict(
 
 def method_spec(label: str) -> tuple[str, dict]:
     """``"rapsac+preset=official+rap_coef=0.1"`` -> ``("rapsac", {"preset": "official", "rap_coef": 0.1})``."""
+    from sb3_rap.experiments.config import parse_assignment
+
     name, *overrides = label.split("+")
-    kwargs = {}
-    for item in overrides:
-        key, _, value = item.partition("=")
-        kwargs[key] = yaml.safe_load(value)
-    return name, kwargs
+    return name, dict(parse_assignment(item, "method") for item in overrides)
 
 
 def make_model(label: str, env, seed: int, base_kwargs: dict):

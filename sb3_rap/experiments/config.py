@@ -225,7 +225,8 @@ def assign(mapping: dict[str, Any], dotted_key: str, value: Any) -> None:
 
 
 def parse_assignment(item: str, where: str) -> tuple[str, Any]:
-    """:param item: ``key=value``, the value read as YAML (``true``, ``5.0e-4``, ``[1, 2]``)
+    """:param item: ``key=value``, the value read as YAML (``true``, ``5.0e-4``, ``[1, 2]``); a string
+        that is a number (``1e-5``, which YAML 1.1 leaves a string) becomes the float
     :param where: the option's name, for error messages
     :return: the (dotted) key and the value
     :raises ConfigError: for an item without ``=`` or a value that is not YAML"""
@@ -233,9 +234,20 @@ def parse_assignment(item: str, where: str) -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError(f"{where} {item!r}: expected key=value, e.g. policy_kwargs.net_arch=[32,32]")
     try:
-        return key, yaml.safe_load(text)
+        value = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{where} {item!r}: the value is not valid YAML: {exc}") from exc
+    return key, _yaml_1_1_float(value)
+
+
+def _yaml_1_1_float(value: Any) -> Any:
+    """YAML 1.1 reads ``1e-5`` (no dot) as a string; on the command line it means the number."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def parse_assignments(items: list[str], where: str = "--set") -> dict[str, Any]:
