@@ -8,7 +8,8 @@ extractor), so the wiring is owned here.
 """
 from __future__ import annotations
 
-from typing import Any, ClassVar, Optional
+import contextlib
+from typing import Any, ClassVar, Iterator, Optional
 
 import torch as th
 from gymnasium import spaces
@@ -22,6 +23,17 @@ from sb3_rap.validation import POLICY_RULES, Rule, check_call
 
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
+
+
+@contextlib.contextmanager
+def _one_thread() -> Iterator[None]:
+    """torch's CPU ops on one thread inside, the previous thread count restored after."""
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    try:
+        yield
+    finally:
+        th.set_num_threads(threads)
 
 
 class BoundedActor(Actor):
@@ -171,6 +183,15 @@ class MetricSACPolicy(SACPolicy):
     def set_training_mode(self, mode: bool) -> None:
         super().set_training_mode(mode)
         self.encoder_target.train(False)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        """SAC's action. One observation on the CPU (acting, evaluation) is computed on one thread: at
+        batch 1 the encoder's work is too small to share, and a second thread costs more than it
+        brings, by far when the cores are busy (docs/benchmarks.md, whole training runs)."""
+        if not isinstance(observation, th.Tensor) or observation.device.type != "cpu" or observation.shape[0] != 1:
+            return super()._predict(observation, deterministic)
+        with _one_thread():
+            return super()._predict(observation, deterministic)
 
 
 class MetricCnnPolicy(MetricSACPolicy):
