@@ -178,7 +178,8 @@ def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kw
 
 
 def load_runs(out: Path) -> list[dict]:
-    return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/*/seed*.json"))]
+    runs = [json.loads(p.read_text()) for p in (out / "runs").glob("*/*/seed*.json")]
+    return sorted(runs, key=lambda r: (r["task"], r["method"], r["seed"]))
 
 
 def report(out: Path) -> None:
@@ -196,20 +197,19 @@ def report(out: Path) -> None:
         task_runs = [r for r in runs if r["task"] == task]
         methods = list(dict.fromkeys(r["method"] for r in task_runs))
         scores = {m: np.array([r["final"] for r in task_runs if r["method"] == m])[:, None] for m in methods}
-        n_min = min(len(v) for v in scores.values())
-        scores = {m: v[:n_min] for m, v in scores.items()}
         # median over runs (rliable's aggregate_median is the median over tasks of the run means), IQM
         agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])  # noqa: E731
         points, intervals = library.get_interval_estimates(scores, agg, reps=2000, random_state=np.random.RandomState(0))
         ref = refs.get(task, {})
-        lines += [f"## {task} ({task_runs[0]['steps']} steps, {n_min} seeds; random policy "
+        seeds = sorted({r["seed"] for r in task_runs})
+        lines += [f"## {task} ({task_runs[0]['steps']} steps, seeds {seeds[0]}-{seeds[-1]}; random policy "
                   f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})", "",
                   "Diagnostics: medians over seeds at the last evaluation, of phi(s) on a replay batch of 256 "
                   "(SB3's SAC has no encoder: its flattened observation).", "",
-                  "| method | final returns (per seed) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
+                  "| method | final returns (per seed, in seed order) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
         for m in methods:
-            ends = [r["curve"][-1] for r in task_runs if r["method"] == m][:n_min]
+            ends = [r["curve"][-1] for r in task_runs if r["method"] == m]
             rank = np.median([e.get("effective_rank", np.nan) for e in ends])
             cos = np.median([e.get("mean_cosine", np.nan) for e in ends])
             std = np.median([e.get("dimension_std", np.nan) for e in ends])
