@@ -12,15 +12,12 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
-import time
 from pathlib import Path
 from typing import Callable
 
 from sb3_rap.algos.registry import ALGORITHMS
+from sb3_rap.experiments.demo import DEMO_ENV
 from sb3_rap.validation import POSITIVE_INT, RUNNER_RULES, Rule, check_arguments
-
-DEMO_ENV = "DMC-cartpole-swingup-natural-v0"
 
 
 Command = Callable[[argparse.Namespace], object]
@@ -54,49 +51,13 @@ def demo(args: argparse.Namespace) -> dict:
     """Train RAPSAC on a distracted DMC task for a short budget, evaluate it on the held-out
     footage, print the result and save model + result under ``args.out``."""
     _check_options(args, {"timesteps": POSITIVE_INT, "eval_episodes": POSITIVE_INT})
-    import gymnasium as gym
-    import torch
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.monitor import Monitor
+    from sb3_rap.experiments.demo import run_demo
 
-    import sb3_rap.envs  # noqa: F401  (registers the ids)
-    from sb3_rap import RAPSAC
-
-    out = Path(args.out)
-    env_kwargs = dict(image_size=args.image_size)
-    env = Monitor(gym.make(args.env, **env_kwargs))
-    model = RAPSAC(
-        "CnnPolicy", env, buffer_size=max(args.timesteps, 1000), learning_starts=args.learning_starts,
-        mixed_precision=args.bf16, seed=args.seed, verbose=0, device="auto",
+    return run_demo(
+        env_id=args.env, timesteps=args.timesteps, learning_starts=args.learning_starts,
+        image_size=args.image_size, eval_episodes=args.eval_episodes, seed=args.seed, bf16=args.bf16,
+        out=args.out,
     )
-    print(f"training RAPSAC on {args.env} ({args.image_size}x{args.image_size}, action repeat "
-          f"{env.get_wrapper_attr('action_repeat')}) for {args.timesteps} agent steps on {model.device}"
-          f"{' with bf16 autocast' if args.bf16 else ''}")
-    start = time.perf_counter()
-    model.learn(args.timesteps, progress_bar=True)
-    train_seconds = time.perf_counter() - start
-    out.mkdir(parents=True, exist_ok=True)
-    model.save(out / "rapsac")
-
-    eval_env = Monitor(gym.make(args.env, split="eval", **env_kwargs))
-    mean, std = evaluate_policy(model, eval_env, n_eval_episodes=args.eval_episodes, deterministic=True)
-    result = {
-        "algo": "RAPSAC",
-        "env": args.env,
-        "agent_steps": model.num_timesteps,
-        "env_frames": model.num_timesteps * env.get_wrapper_attr("action_repeat"),
-        "gradient_steps": model._n_updates,
-        "eval_split": "eval",
-        "eval_episodes": args.eval_episodes,
-        "eval_return_mean": float(mean),
-        "eval_return_std": float(std),
-        "train_seconds": round(train_seconds, 1),
-        "torch": torch.__version__,
-    }
-    (out / "result.json").write_text(json.dumps(result, indent=2))
-    print(json.dumps(result, indent=2))
-    print(f"saved {out / 'rapsac.zip'} and {out / 'result.json'}")
-    return result
 
 
 def _split(text: str | None) -> list[str]:
@@ -121,21 +82,12 @@ def _grid_args(args: argparse.Namespace) -> dict:
 @_errors_as_messages
 def run(args: argparse.Namespace) -> list[dict]:
     """Expand and check the grid, save it, run it, print the index; exit 1 if a run failed."""
-    from sb3_rap.experiments.config import merge, parse_assignments, read_yaml
-    from sb3_rap.experiments.grid_file import save_grid
+    from sb3_rap.experiments.grid_file import grid_specs, save_grid
     from sb3_rap.experiments.runner import run_grid
-    from sb3_rap.experiments.spec import RunOptions, expand_grid
+    from sb3_rap.experiments.spec import RunOptions
 
     grid = _grid_args(args)
-    overrides = read_yaml(grid["overrides"]) if grid["overrides"] else {}
-    if not isinstance(overrides, dict):
-        raise ValueError(f"{grid['overrides']}: expected a mapping of hyperparameters to override")
-    overrides = merge(overrides, parse_assignments(grid["set"]))
-    sources = [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]
-    specs = expand_grid(
-        grid["methods"], grid["tasks"], grid["seeds"], grid["conf_dir"], overrides, grid["sweep"],
-        grid["timesteps"], overrides_where=" / ".join(filter(None, sources)) or "--timesteps",
-    )
+    specs = grid_specs(grid)
     _check_options(args, RUNNER_RULES)
     options = RunOptions(  # checked: nothing is written before every run and option is
         eval_freq=grid["eval_freq"], eval_episodes=grid["eval_episodes"],
@@ -146,8 +98,8 @@ def run(args: argparse.Namespace) -> list[dict]:
     out = Path(args.out)
     save_grid(grid, out)
     print(f"{len(specs)} runs into {out} ({args.backend} backend)")
-    statuses = run_grid(specs, options, out, args.backend, args.workers, args.ray_address, args.cpus_per_run,
-                        args.resume)
+    statuses = run_grid(specs, options, out, backend=args.backend, workers=args.workers,
+                        ray_address=args.ray_address, cpus_per_run=args.cpus_per_run, resume=args.resume)
     failed = [s for s in statuses if s["status"] != "done"]
     print(f"{len(statuses) - len(failed)} of {len(statuses)} runs done; index: {out / 'index.csv'}")
     if failed:

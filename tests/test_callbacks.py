@@ -23,7 +23,7 @@ from sb3_rap.callbacks import (
 )
 from sb3_rap.callbacks.checkpoint import save_checkpoint
 from sb3_rap.objectives.base import bound_violation_rate
-from sb3_rap.callbacks.files import read_jsonl, write_json
+from sb3_rap.files import read_jsonl, write_json
 from sb3_rap.nn.distances import mico_distance, rap_distance
 
 HORIZON = 10

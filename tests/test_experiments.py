@@ -12,7 +12,7 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_rap import PixelSAC
-from sb3_rap.callbacks.files import read_json, read_jsonl
+from sb3_rap.files import read_json, read_jsonl
 from sb3_rap.cli import main
 from sb3_rap.experiments.config import ConfigError, parse_assignments, resolve_hyperparams
 from sb3_rap.experiments.layout import run_folder
@@ -100,6 +100,8 @@ def test_overrides_and_sweeps_are_checked_and_labelled(tmp_path):
         "policy_kwargs": {"net_arch": [8, 8]},
         "train_freq": [1, "episode"],
     }
+    # YAML 1.1 reads 1e-5 as a string; as an option value it is the number
+    assert parse_assignments(["angle_weight=1e-5", "preset=paper"]) == {"angle_weight": 1e-5, "preset": "paper"}
     with pytest.raises(
         ConfigError, match=r"--set/--sweep/--timesteps \(pixelsac, .*\): unknown key 'rap_coef' for PixelSAC"
     ):

@@ -67,10 +67,13 @@ def test_a_registered_objective_reaches_the_cli_the_zoo_and_the_report(toy, tmp_
     main(["check-config", str(toy.config)])
     assert "1 sections ok" in capsys.readouterr().out
     out = tmp_path / "results"
-    tiny = ["batch_size=16", "buffer_size=1000", "learning_starts=50", "env_kwargs={image_size: 32, fast_render: true}",
-            "policy_kwargs={net_arch: [32, 32], features_extractor_kwargs: {features_dim: 16, channels: 8}}"]
+    tiny = [
+        "batch_size=16", "buffer_size=1000", "learning_starts=50",
+        "env_kwargs={image_size: 32, fast_render: true}",
+        "policy_kwargs={net_arch: [32, 32], features_extractor_kwargs: {features_dim: 16, channels: 8}}",
+    ]
     main(["run", "--methods", "toysac,pixelsac", "--tasks", TASK, "--out", str(out), "--eval-freq", "100",
-          "--eval-episodes", "1", "--timesteps", "100", "--no-progress-bar", *(f"--set={item}" for item in tiny)])
+          "--eval-episodes", "1", "--timesteps", "100", "--no-progress-bar", *(f"--set={s}" for s in tiny)])
     main(["report", str(out), "--reps", "10"])
     table = (out / "report" / "table.md").read_text()
     assert table.index("| SAC") < table.index("| Toy")  # after the package's own, in registration order

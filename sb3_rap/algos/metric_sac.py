@@ -319,7 +319,8 @@ class MetricSAC(SAC):
         z_all = self.policy.embed(self._augmented(data.observations))
         with th.no_grad():
             next_obs = self._augmented(data.next_observations)
-            z_target_all = self.policy.embed(th.cat([next_obs, data.observations]) if needs_z_target else next_obs, True)
+            target_input = th.cat([next_obs, data.observations]) if needs_z_target else next_obs
+            z_target_all = self.policy.embed(target_input, target=True)
             z_next_all = z_target_all[: next_obs.shape[0]]
             # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
             next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)

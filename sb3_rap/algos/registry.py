@@ -41,7 +41,9 @@ class Algorithm:
 ALGORITHMS: dict[str, Algorithm] = {}
 
 
-def register(name: str, paper_name: str, cls: type[BaseAlgorithm], config: str | Path | None = None) -> Algorithm:
+def register(
+    name: str, paper_name: str, cls: type[BaseAlgorithm], config: str | Path | None = None
+) -> Algorithm:
     """Make an algorithm known to the command line, rl_zoo3, the configs and the reports.
 
     :param name: rl_zoo3 name, lower case

@@ -11,7 +11,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from sb3_rap.callbacks.files import append_jsonl, atomic_write, read_jsonl
+from sb3_rap.files import append_jsonl, atomic_write, read_jsonl
 from sb3_rap.callbacks.schedule import StepSchedule
 
 

@@ -180,7 +180,9 @@ def algo_of(path: str | Path) -> str:
     :raises ConfigError: when the file name is not an algorithm's"""
     algo = Path(path).stem
     if algo not in ALGORITHMS:
-        raise ConfigError(f"{path}: the file name must be <algo>.yml with algo one of {', '.join(ALGORITHMS)}")
+        raise ConfigError(
+            f"{path}: the file name must be <algo>.yml with algo one of {', '.join(ALGORITHMS)}"
+        )
     return algo
 
 

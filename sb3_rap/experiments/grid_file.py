@@ -8,8 +8,9 @@ from typing import Any
 
 import yaml
 
-from sb3_rap.callbacks.files import atomic_write
-from sb3_rap.experiments.config import read_yaml
+from sb3_rap.experiments.config import merge, parse_assignments, read_yaml
+from sb3_rap.experiments.spec import RunSpec, expand_grid
+from sb3_rap.files import atomic_write
 
 GRID_FILE = "grid.yaml"
 # What the runs and their evaluations depend on, with the command line's defaults (None: not given).
@@ -81,3 +82,19 @@ def save_grid(grid: dict[str, Any], out: str | Path) -> Path:
     path = Path(out) / GRID_FILE
     atomic_write(path, lambda f: f.write(yaml.safe_dump(grid, sort_keys=False).encode()))
     return path
+
+
+def grid_specs(grid: dict[str, Any]) -> list[RunSpec]:
+    """:param grid: from :func:`resolve_grid`
+    :return: its runs: the ``overrides`` file, then ``set``, merged over each config section (all checked)
+    :raises ValueError: for an overrides file that is not a mapping, or a bad run (see ``expand_grid``)"""
+    overrides = read_yaml(grid["overrides"]) if grid["overrides"] else {}
+    if not isinstance(overrides, dict):
+        raise ValueError(f"{grid['overrides']}: expected a mapping of hyperparameters to override")
+    overrides = merge(overrides, parse_assignments(grid["set"]))
+    sources = [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]
+    return expand_grid(
+        grid["methods"], grid["tasks"], grid["seeds"], conf_dir=grid["conf_dir"], overrides=overrides,
+        sweep=grid["sweep"], timesteps=grid["timesteps"],
+        overrides_where=" / ".join(filter(None, sources)) or "--timesteps",
+    )

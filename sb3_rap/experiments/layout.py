@@ -18,7 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from sb3_rap.callbacks.files import read_json, write_json
+from sb3_rap.files import read_json, write_json
 
 RUNS = "runs"
 INDEX = "index.csv"

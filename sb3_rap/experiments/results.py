@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from sb3_rap.callbacks.files import atomic_write, read_jsonl
+from sb3_rap.files import atomic_write, read_jsonl
 from sb3_rap.experiments.layout import INDEX, run_folders
 
 INDEX_COLUMNS = [

@@ -16,13 +16,9 @@ from tqdm.auto import tqdm
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import write_index
 from sb3_rap.experiments.spec import RunOptions, RunSpec
-from sb3_rap.experiments.training import (
-    ExtraCallbacks,
-    initial_status,
-    record_failure,
-    resume_conflict,
-    train_run,
-)
+from sb3_rap.experiments.run_config import resume_conflict
+from sb3_rap.experiments.status import initial_status, record_failure
+from sb3_rap.experiments.training import ExtraCallbacks, train_run
 
 BACKENDS = ("local", "ray")
 
@@ -31,6 +27,7 @@ def run_grid(
     specs: Sequence[RunSpec],
     options: RunOptions,
     out: str | Path,
+    *,
     backend: str = "local",
     workers: int = 1,
     ray_address: str | None = None,
@@ -63,13 +60,13 @@ def run_grid(
     if conflicts:
         raise ValueError(f"runs to resume were started otherwise: {'; '.join(conflicts)}")
     out.mkdir(parents=True, exist_ok=True)
-    args = (out, resume, extra_callbacks)
+    run_kwargs = dict(out=out, resume=resume, extra_callbacks=extra_callbacks)  # train_run's, every run
     if backend == "ray":
-        results = _run_ray(specs, options, args, ray_address, cpus_per_run)
+        results = _run_ray(specs, options, run_kwargs, ray_address, cpus_per_run)
     elif workers == 1:
-        results = (train_run(spec, options, *args) for spec in specs)
+        results = (train_run(spec, options, **run_kwargs) for spec in specs)
     else:
-        results = _run_pool(specs, options, args, workers)
+        results = _run_pool(specs, options, run_kwargs, workers)
     by_id = {}
     for status in _report(results, len(specs), options.progress_bar and (backend == "ray" or workers > 1)):
         by_id[status["run_id"]] = status
@@ -99,21 +96,25 @@ def _crashed(spec: RunSpec, out: Path, exc: BaseException) -> dict[str, Any]:
 
 
 def _run_pool(
-    specs: Sequence[RunSpec], options: RunOptions, args: tuple, workers: int
+    specs: Sequence[RunSpec], options: RunOptions, run_kwargs: dict[str, Any], workers: int
 ) -> Iterator[dict[str, Any]]:
     # spawn: a fresh interpreter per worker (MuJoCo's GL contexts and torch threads do not survive fork)
     options = replace(options, progress_bar=False)
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(train_run, spec, options, *args): spec for spec in specs}
+        futures = {pool.submit(train_run, spec, options, **run_kwargs): spec for spec in specs}
         for future in as_completed(futures):
             try:
                 yield future.result()
             except Exception as exc:  # the worker process died (killed, out of memory)
-                yield _crashed(futures[future], args[0], exc)
+                yield _crashed(futures[future], run_kwargs["out"], exc)
 
 
 def _run_ray(
-    specs: Sequence[RunSpec], options: RunOptions, args: tuple, address: str | None, cpus_per_run: float
+    specs: Sequence[RunSpec],
+    options: RunOptions,
+    run_kwargs: dict[str, Any],
+    address: str | None,
+    cpus_per_run: float,
 ) -> Iterator[dict[str, Any]]:
     import ray
 
@@ -123,14 +124,14 @@ def _run_ray(
     try:
         remote = ray.remote(num_cpus=cpus_per_run, max_retries=0)(train_run)
         options = replace(options, progress_bar=False)
-        pending = {remote.remote(spec, options, *args): spec for spec in specs}
+        pending = {remote.remote(spec, options, **run_kwargs): spec for spec in specs}
         while pending:
             (ready,), _ = ray.wait(list(pending), num_returns=1)
             spec = pending.pop(ready)
             try:
                 yield ray.get(ready)
             except ray.exceptions.RayError as exc:  # the worker died or the node was lost
-                yield _crashed(spec, args[0], exc)
+                yield _crashed(spec, run_kwargs["out"], exc)
     finally:
         if started:
             ray.shutdown()

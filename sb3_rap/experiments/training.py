@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 import time
 import traceback
@@ -12,115 +11,25 @@ from typing import Any
 
 import gymnasium as gym
 import torch
-import yaml
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.monitor import Monitor
 
-import sb3_rap.envs  # noqa: F401  (registers the env ids, also in a fresh worker process)
 from sb3_rap.callbacks import DistractionEvalCallback, MetricDiagnosticsCallback, ResumableCheckpointCallback
 from sb3_rap.callbacks.checkpoint import latest_checkpoint, load_checkpoint
-from sb3_rap.callbacks.files import atomic_write, read_jsonl, write_jsonl
 from sb3_rap.experiments.layout import RunFolder, run_folder
 from sb3_rap.experiments.methods import method_class
 from sb3_rap.experiments.progress import RunProgressCallback
 from sb3_rap.experiments.results import write_index
+from sb3_rap.experiments.run_config import write_config
+from sb3_rap.experiments.run_env import EVAL_SEED_OFFSET, make_env
 from sb3_rap.experiments.spec import RunOptions, RunSpec
+from sb3_rap.experiments.status import initial_status, record_failure
+from sb3_rap.files import atomic_write, read_jsonl, write_jsonl
 
-# The evaluation env's seed is the run's seed plus this, so its episodes differ from training's.
-EVAL_SEED_OFFSET = 10_000
 # Section keys that are not the algorithm's keyword arguments.
 NOT_ALGO_KWARGS = ("n_timesteps", "policy", "env_kwargs")
-# The options a run's results depend on: a resumed run must keep them.
-RESULT_OPTIONS = ("eval_freq", "eval_episodes", "checkpoint_freq", "diagnostics_freq")
 
 ExtraCallbacks = Callable[[RunSpec], list[BaseCallback]]
-
-
-def spec_record(spec: RunSpec) -> dict[str, Any]:
-    """:return: the identity of a run, as status and index rows carry it"""
-    return {
-        "run_id": spec.run_id,
-        "method": spec.method,
-        "algo": spec.algo,
-        "task": spec.task,
-        "seed": spec.seed,
-        "n_timesteps": int(spec.hyperparams["n_timesteps"]),
-    }
-
-
-def initial_status(spec: RunSpec) -> dict[str, Any]:
-    """:return: the status record of a run that has just started"""
-    return {
-        **spec_record(spec),
-        "status": "running",
-        "agent_steps": 0,
-        "final_mean": None,
-        "seconds": None,
-        "resumed_from": None,
-        "error": None,
-    }
-
-
-def record_failure(
-    folder: RunFolder, status: dict[str, Any], exc: BaseException, text: str
-) -> dict[str, Any]:
-    """Mark a run failed: traceback into ``error.txt``, the error in its status.
-
-    :param folder: the run's folder
-    :param status: the status record so far
-    :param exc: the exception
-    :param text: the traceback text
-    :return: the updated status record (also written)
-    """
-    folder.path.mkdir(parents=True, exist_ok=True)
-    folder.error.write_text(text)
-    status = {**status, "status": "failed", "error": f"{type(exc).__name__}: {exc}".strip()}
-    folder.write_status(status)
-    return status
-
-
-def make_env(spec: RunSpec, split: str) -> gym.Env:
-    """:param spec: the run
-    :param split: ``"train"`` or ``"eval"``
-    :return: the run's env of that split, in SB3's ``Monitor``"""
-    return Monitor(gym.make(spec.task, split=split, **(spec.hyperparams.get("env_kwargs") or {})))
-
-
-def write_config(folder: RunFolder, spec: RunSpec, options: RunOptions) -> None:
-    """:param folder: the run's folder
-    :param spec: the run, written to ``config.yaml`` with ``options``"""
-    data = json.loads(
-        json.dumps({**spec_record(spec), "hyperparams": spec.hyperparams, "options": vars(options)})
-    )
-    atomic_write(folder.config, lambda f: f.write(yaml.safe_dump(data, sort_keys=False).encode()))
-
-
-def read_spec(folder: RunFolder) -> RunSpec:
-    """:param folder: a run's folder
-    :return: the run, from its ``config.yaml``"""
-    config = yaml.safe_load(folder.config.read_text())
-    return RunSpec(
-        config["method"], config["algo"], config["task"], int(config["seed"]), config["hyperparams"]
-    )
-
-
-def resume_conflict(spec: RunSpec, options: RunOptions, out: str | Path) -> str | None:
-    """:param spec: a run to resume
-    :param options: the options it would resume with
-    :param out: the results folder
-    :return: what differs from the run's ``config.yaml`` (hyperparameters, ``RESULT_OPTIONS``), for a run
-        that would continue from a checkpoint; else None"""
-    folder = run_folder(out, spec.method, spec.task, spec.seed)
-    status = folder.read_status()
-    if status is None or status["status"] == "done" or latest_checkpoint(folder.checkpoints) is None:
-        return None
-    saved = yaml.safe_load(folder.config.read_text())
-    then = {"hyperparams": saved["hyperparams"], **{key: saved["options"][key] for key in RESULT_OPTIONS}}
-    now = {"hyperparams": spec.hyperparams, **{key: getattr(options, key) for key in RESULT_OPTIONS}}
-    now = json.loads(json.dumps(now))  # as config.yaml holds it (tuples as lists)
-    changed = [f"{key} {now[key]!r} (was {then[key]!r})" for key in now if now[key] != then[key]]
-    return f"{spec.run_id}: {', '.join(changed)}" if changed else None
 
 
 def train_run(

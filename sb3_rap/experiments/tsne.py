@@ -15,7 +15,8 @@ import torch as th
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.methods import display_name, method_class
 from sb3_rap.experiments.plots import save_figure
-from sb3_rap.experiments.training import make_env, read_spec
+from sb3_rap.experiments.run_config import read_spec
+from sb3_rap.experiments.run_env import make_env
 
 # Observations encoded per forward pass.
 ENCODE_BATCH = 256
