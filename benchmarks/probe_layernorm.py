@@ -1,0 +1,71 @@
+"""Probe: how an objective moves the encoder's final LayerNorm and the embedding's direction.
+
+Trains one method on the pixel Pendulum with bench_learning's pixel settings and prints, every 250
+agent steps, on a replay batch of 256: ``||z||^2``, the squared norm of the mean embedding, the share of
+``||z||^2`` in the 10% of dimensions with the largest LayerNorm gain, the LayerNorm's ``||bias||^2`` and
+mean gain, and the collapse diagnostics (docs/learning.md, section 1b).
+
+    python benchmarks/probe_layernorm.py rapsac+angle_weight=1e-05 --seed 0 --steps 2500
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+import gymnasium as gym
+import torch as th
+from bench_learning import PIXEL_ENV, PIXEL_KWARGS, evaluate, make_model
+from stable_baselines3.common.callbacks import BaseCallback
+
+import sb3_rap.envs  # noqa: F401  (registers the ids)
+from sb3_rap.nn.collapse import collapse_diagnostics
+
+TASK = "PixelPendulum-natural-v0"
+
+
+def layernorm_row(model, step: int) -> dict:
+    data = model.replay_buffer.sample(256)
+    norm = model.policy.critic.features_extractor.head[1]
+    with th.no_grad():
+        z = model.policy.embed(data.observations).float()
+        top_gain = norm.weight.abs().argsort(descending=True)[: max(1, z.shape[1] // 10)]
+        squared = z.pow(2)
+        return {
+            "step": step,
+            "z_norm2": float(squared.sum(1).mean()),
+            "mean_z_norm2": float(z.mean(0).pow(2).sum()),
+            "top_gain_share": float(squared[:, top_gain].sum(1).mean() / squared.sum(1).mean()),
+            "bias_norm2": float(norm.bias.pow(2).sum()),
+            "gain_mean": float(norm.weight.mean()),
+            **collapse_diagnostics(z),
+        }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("method", help="a bench_learning method label, e.g. rapsac+angle_weight=1e-05")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=2500)
+    parser.add_argument("--every", type=int, default=250)
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    env = gym.make(TASK, **PIXEL_ENV[TASK])
+    eval_env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+    model = make_model(args.method, env, args.seed, PIXEL_KWARGS)
+    learning_starts = PIXEL_KWARGS["learning_starts"]
+
+    class Probe(BaseCallback):
+        def _on_step(self) -> bool:
+            step = self.num_timesteps
+            if step % args.every == 0 and step >= learning_starts:
+                row = layernorm_row(model, step)
+                if step % 1000 == 0:
+                    row["return"] = evaluate(model, eval_env, 5, 10_000)
+                print(json.dumps(row), flush=True)
+            return True
+
+    model.learn(args.steps, callback=Probe())
+
+
+if __name__ == "__main__":
+    main()
