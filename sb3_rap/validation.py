@@ -471,6 +471,14 @@ def check_arguments(
             )
 
 
+def keyword_defaults(factory: Callable) -> dict[str, Any]:
+    """:param factory: a class or a function
+    :return: the defaults of its own arguments by name, so that a class passing them on (an algorithm to
+        its objective) states none of them again"""
+    parameters = inspect.signature(factory).parameters.values()
+    return {p.name: p.default for p in parameters if p.default is not p.empty}
+
+
 def check_call(klass: type, instance: object, values: Mapping[str, Any]) -> None:
     """The first line of an ``__init__`` (``check_call(Klass, self, locals())``): its arguments against
     ``Klass.argument_rules``, and the keywords it passes on (its ``**kwargs``) against the ``__init__``s

@@ -5,7 +5,10 @@ from typing import Any, ClassVar
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.dbc import DBCObjective
-from sb3_rap.validation import DBCSAC_RULES, Rule, check_call
+from sb3_rap.validation import DBCSAC_RULES, Rule, check_call, keyword_defaults
+
+
+DBC_DEFAULTS = keyword_defaults(DBCObjective)
 
 
 class DBCSAC(MetricSAC):
@@ -39,12 +42,12 @@ class DBCSAC(MetricSAC):
         self,
         policy: Any,
         env: Any,
-        bisim_coef: float = 0.5,
-        dynamics_coef: float = 1.0,
-        reward_coef: float = 1.0,
-        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
-        head_hidden: int = 512,
-        per_dimension: bool = True,
+        bisim_coef: float = DBC_DEFAULTS["bisim_coef"],
+        dynamics_coef: float = DBC_DEFAULTS["dynamics_coef"],
+        reward_coef: float = DBC_DEFAULTS["reward_coef"],
+        dynamics_sigma_bounds: tuple[float, float] = DBC_DEFAULTS["dynamics_sigma_bounds"],
+        head_hidden: int = DBC_DEFAULTS["hidden"],
+        per_dimension: bool = DBC_DEFAULTS["per_dimension"],
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:

@@ -5,7 +5,10 @@ from typing import Any, ClassVar
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.mico import MICoObjective
-from sb3_rap.validation import MICOSAC_RULES, Rule, check_call
+from sb3_rap.validation import MICOSAC_RULES, Rule, check_call, keyword_defaults
+
+
+MICO_DEFAULTS = keyword_defaults(MICoObjective)
 
 
 class MICoSAC(MetricSAC):
@@ -32,8 +35,8 @@ class MICoSAC(MetricSAC):
         self,
         policy: Any,
         env: Any,
-        mico_weight: float = 0.5,
-        beta: float = 0.1,
+        mico_weight: float = MICO_DEFAULTS["mico_weight"],
+        beta: float = MICO_DEFAULTS["beta"],
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:

@@ -5,7 +5,7 @@ from typing import Any, ClassVar, Optional
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.rap import RAPObjective
-from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call
+from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call, keyword_defaults
 
 # What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
@@ -13,22 +13,23 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call
 # a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
 # norms, so that Def. 5.4 can rank pairs by direction; the literal form broke learning (docs/learning.md).
 # "official": the authors' released code.
+RAP_DEFAULTS = keyword_defaults(RAPObjective)
+SAC_DEFAULTS = keyword_defaults(MetricSAC)
+_DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaults
+    angle_weight=RAP_DEFAULTS["angle_weight"], next_state_distance=RAP_DEFAULTS["next_state_distance"],
+    rap_huber=RAP_DEFAULTS["huber"], reward_coef=RAP_DEFAULTS["reward_coef"],
+    reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"], critic_loss=SAC_DEFAULTS["critic_loss"],
+    max_grad_norm=SAC_DEFAULTS["max_grad_norm"], next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
+    residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
+)
 PRESETS: dict[str, dict[str, Any]] = {
-    "default": dict(
-        angle_weight=10.0, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
-        reward_sigma_bounds=(1e-4, 10.0), critic_loss="mse", max_grad_norm=None,
-        next_state_encoder="target", residual_dynamics=False,
-    ),
-    "paper": dict(
-        angle_weight=1e-5, next_state_distance="rap", rap_huber=False, reward_coef=1.0,
-        reward_sigma_bounds=(1e-4, 10.0), critic_loss="mse", max_grad_norm=None,
-        next_state_encoder="online", residual_dynamics=False,
-    ),
-    "official": dict(
-        angle_weight=1e-6, next_state_distance="w2", rap_huber=True, reward_coef=0.5,
-        reward_sigma_bounds=(1e-4, 1.0), critic_loss="huber", max_grad_norm=40.0,
-        next_state_encoder="online", residual_dynamics=False,
-    ),
+    "default": _DEFAULT_PRESET,
+    "paper": {**_DEFAULT_PRESET, "angle_weight": 1e-5, "next_state_encoder": "online"},
+    "official": {
+        **_DEFAULT_PRESET, "angle_weight": 1e-6, "next_state_distance": "w2", "rap_huber": True,
+        "reward_coef": 0.5, "reward_sigma_bounds": (1e-4, 1.0), "critic_loss": "huber", "max_grad_norm": 40.0,
+        "next_state_encoder": "online",
+    },
 }
 
 
@@ -86,20 +87,20 @@ class RAPSAC(MetricSAC):
         policy: Any,
         env: Any,
         preset: str = "default",
-        rap_coef: float = 0.5,
-        dynamics_coef: float = 1e-4,
+        rap_coef: float = RAP_DEFAULTS["rap_coef"],
+        dynamics_coef: float = RAP_DEFAULTS["dynamics_coef"],
         reward_coef: Optional[float] = None,
         angle_weight: Optional[float] = None,
-        reward_correction: bool = True,
-        learned_dynamics: bool = True,
+        reward_correction: bool = RAP_DEFAULTS["reward_correction"],
+        learned_dynamics: bool = RAP_DEFAULTS["learned_dynamics"],
         next_state_distance: Optional[str] = None,
         rap_huber: Optional[bool] = None,
         reward_sigma_bounds: Optional[tuple[float, float]] = None,
-        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        dynamics_sigma_bounds: tuple[float, float] = RAP_DEFAULTS["dynamics_sigma_bounds"],
         residual_dynamics: Optional[bool] = None,
         next_state_encoder: Optional[str] = None,
-        absorbing_terminals: bool = True,
-        head_hidden: int = 512,
+        absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
+        head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: Optional[str] = None,
         max_grad_norm: Optional[float] = None,
         _init_setup_model: bool = True,

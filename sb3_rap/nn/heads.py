@@ -4,6 +4,10 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
+# The heads' defaults: App. B.3's hidden width, and the (min, max) of the predicted std.
+HIDDEN = 512
+SIGMA_BOUNDS = (1e-4, 10.0)
+
 
 class GaussianHead(nn.Module):
     """Two-layer MLP (App. B.3: 512 hidden, ReLU) giving a diagonal Gaussian (mean, std).
@@ -17,7 +21,9 @@ class GaussianHead(nn.Module):
     :param sigma_bounds: (sigma_min, sigma_max)
     """
 
-    def __init__(self, in_dim: int, out_dim: int, hidden: int = 512, sigma_bounds: tuple[float, float] = (1e-4, 10.0)):
+    def __init__(
+        self, in_dim: int, out_dim: int, hidden: int = HIDDEN, sigma_bounds: tuple[float, float] = SIGMA_BOUNDS
+    ):
         super().__init__()
         if not 0 < sigma_bounds[0] < sigma_bounds[1]:
             raise ValueError(f"sigma_bounds must satisfy 0 < min < max, got {sigma_bounds}")
@@ -33,7 +39,7 @@ class GaussianHead(nn.Module):
 class RewardHead(GaussianHead):
     """r_psi(z) = (mu_r, sigma_r): Gaussian over the (action-repeat summed) reward given the embedding."""
 
-    def __init__(self, features_dim: int, hidden: int = 512, sigma_bounds: tuple[float, float] = (1e-4, 10.0)):
+    def __init__(self, features_dim: int, hidden: int = HIDDEN, sigma_bounds: tuple[float, float] = SIGMA_BOUNDS):
         super().__init__(features_dim, 1, hidden, sigma_bounds)
 
 
@@ -52,8 +58,8 @@ class DynamicsHead(GaussianHead):
         self,
         features_dim: int,
         action_dim: int,
-        hidden: int = 512,
-        sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        hidden: int = HIDDEN,
+        sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         residual: bool = False,
     ):
         super().__init__(features_dim + action_dim, features_dim, hidden, sigma_bounds)

@@ -7,7 +7,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from sb3_rap.nn.distances import gaussian_w2
-from sb3_rap.nn.heads import DynamicsHead
+from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead
 from sb3_rap.nn.losses import gaussian_nll
 from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
@@ -50,8 +50,8 @@ class DBCObjective(AuxiliaryObjective):
         bisim_coef: float = 0.5,
         dynamics_coef: float = 1.0,
         reward_coef: float = 1.0,
-        hidden: int = 512,
-        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        hidden: int = HIDDEN,
+        dynamics_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         per_dimension: bool = True,
     ) -> None:
         super().__init__()

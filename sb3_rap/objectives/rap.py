@@ -5,7 +5,7 @@ import torch
 from torch import Tensor
 
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
-from sb3_rap.nn.heads import DynamicsHead, RewardHead
+from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
 from sb3_rap.nn.losses import gaussian_nll, rap_loss
 from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
@@ -61,9 +61,9 @@ class RAPObjective(AuxiliaryObjective):
         learned_dynamics: bool = True,
         next_state_distance: str = "rap",
         huber: bool = False,
-        hidden: int = 512,
-        reward_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
-        dynamics_sigma_bounds: tuple[float, float] = (1e-4, 10.0),
+        hidden: int = HIDDEN,
+        reward_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
+        dynamics_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         residual_dynamics: bool = False,
         next_state_encoder: str = "target",
         absorbing_terminals: bool = True,
