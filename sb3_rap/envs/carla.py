@@ -15,11 +15,9 @@ import queue
 import socket
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-from sb3_rap.envs.frame_stack import FrameStacker
-from sb3_rap.envs.splits import distraction_rng
+from sb3_rap.envs.pixel_env import PixelEnv
 from sb3_rap.validation import CARLA_RULES, check_call, check_id_kwargs
 
 CAMERA_YAWS = (-120.0, -60.0, 0.0, 60.0, 120.0)  # left to right, degrees (CARLA yaw turns clockwise)
@@ -43,7 +41,7 @@ def _import_carla():
         ) from exc
 
 
-class CarlaEnv(gym.Env):
+class CarlaEnv(PixelEnv):
     """Drive an ego car along a CARLA highway from five cameras.
 
     :param host: CARLA server host
@@ -66,7 +64,6 @@ class CarlaEnv(gym.Env):
     """
 
     argument_rules = CARLA_RULES
-    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, host: str = "localhost", port: int = 2000, timeout: float = 10.0, town: str = "Town04",
                  image_size: int = 84, fov: float = 60.0, frame_stack: int = 3, action_repeat: int = 8,
@@ -76,20 +73,22 @@ class CarlaEnv(gym.Env):
                  id_kwargs: dict[str, Any] | None = None):
         check_call(CarlaEnv, self, locals())
         check_id_kwargs(type(self).__name__, id_kwargs, locals())
-        self.split, self.render_mode = split, render_mode
-        self.image_size, self.fov, self.num_vehicles = image_size, fov, num_vehicles
-        self.action_repeat, self.episode_frames = action_repeat, episode_frames
+        self.image_size = image_size
+        self.fov = fov
+        self.num_vehicles = num_vehicles
+        self.episode_frames = episode_frames
         self.frame_seconds = frame_seconds
-        self.collision_penalty, self.steer_penalty = collision_penalty, steer_penalty
-        self.max_episode_steps = math.ceil(episode_frames / action_repeat)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)  # [throttle (+) / brake (-), steer]
-        self._stack = FrameStacker(frame_stack, image_size, image_size * len(CAMERA_YAWS))
-        self.observation_space = self._stack.space
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / (frame_seconds * action_repeat))}
+        self.collision_penalty = collision_penalty
+        self.steer_penalty = steer_penalty
+        self._set_up(  # actions: [throttle (+) / brake (-), steer]
+            split=split, render_mode=render_mode, frame_stack=frame_stack,
+            frame_shape=(image_size, image_size * len(CAMERA_YAWS)), action_shape=(2,),
+            action_repeat=action_repeat, max_episode_steps=self.steps_of(episode_frames, action_repeat),
+            render_fps=self.fps_of(frame_seconds, action_repeat),
+        )
         self._sensors: list = []
         self._vehicles: list = []
         self._world = None
-        self._rng: np.random.Generator | None = None
 
         self._carla = _import_carla()
         self._client, world = self._connect(host, port, timeout, town)
@@ -193,8 +192,7 @@ class CarlaEnv(gym.Env):
         :return: ``(observation, info)`` with ``info["weather"]``
         """
         super().reset(seed=seed)
-        if seed is not None or self._rng is None:
-            self._rng = distraction_rng(int(self.np_random.integers(2**31)), self.split)
+        self._reseed(seed, simulator_seed=False)
         self._destroy_actors()
         self._weather = WEATHERS[self._rng.integers(len(WEATHERS))]
         self._world.set_weather(getattr(self._carla.WeatherParameters, self._weather))
@@ -222,10 +220,6 @@ class CarlaEnv(gym.Env):
             self._frames += 1
         info = {"weather": self._weather, "progress": progress, "collision_impulse": impulse}
         return self._stack.push(image), reward, False, self._frames >= self.episode_frames, info
-
-    def render(self) -> np.ndarray | None:
-        """:return: the newest observed ``(H, 5W, 3)`` frame, or ``None`` without ``render_mode``"""
-        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None
 
     def close(self):
         """Destroy this env's actors and give the server back its original (asynchronous) settings."""

@@ -5,17 +5,14 @@ rewards and renders once. Episodes last ``episode_frames`` frames and end by tru
 """
 from __future__ import annotations
 
-import math
 import os
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from sb3_rap.envs.backgrounds import composite, make_background
-from sb3_rap.envs.frame_stack import FrameStacker
+from sb3_rap.envs.pixel_env import PixelEnv
 from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
-from sb3_rap.envs.splits import distraction_rng
 from sb3_rap.validation import DMC_RULES, check_call, check_id_kwargs
 
 # Table 3 of the paper; other tasks default to DEFAULT_ACTION_REPEAT.
@@ -38,7 +35,7 @@ def _load_suite():
     return suite
 
 
-class DMCEnv(gym.Env):
+class DMCEnv(PixelEnv):
     """A dm_control suite task seen through one camera, optionally with a distracting background.
 
     :param domain: suite domain, e.g. ``"cheetah"``
@@ -59,7 +56,6 @@ class DMCEnv(gym.Env):
     """
 
     argument_rules = DMC_RULES
-    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, domain: str, task: str, background: str = "none", split: str = "train",
                  image_size: int = 84, frame_stack: int = 3, action_repeat: int | None = None,
@@ -73,14 +69,14 @@ class DMCEnv(gym.Env):
         if (domain, task) not in suite.ALL_TASKS:
             raise ValueError(f"unknown dm_control task {domain}-{task}; choose from "
                              + ", ".join(f"{d}-{t}" for d, t in suite.ALL_TASKS))
-        self.domain, self.task, self.background_kind, self.split = domain, task, background, split
-        self.image_size, self.render_mode = image_size, render_mode
+        self.domain = domain
+        self.task = task
+        self.background_kind = background
+        self.image_size = image_size
+        self.episode_frames = episode_frames
         if action_repeat is None:
             action_repeat = ACTION_REPEAT.get((domain, task), DEFAULT_ACTION_REPEAT)
-        self.action_repeat = action_repeat
-        self.episode_frames = episode_frames
         self.camera_id = camera_id if camera_id is not None else (2 if domain == "quadruped" else 0)
-        self.max_episode_steps = math.ceil(episode_frames / self.action_repeat)
 
         self._env = suite.load(domain, task)
         if fast_render:  # before the first render, which creates the GL context
@@ -89,12 +85,12 @@ class DMCEnv(gym.Env):
         self._background = make_background(background, split, image_size, video_dir, max_frames, max_videos)
         spec = self._env.action_spec()
         self._action_low, self._action_high = spec.minimum, spec.maximum
-        self.action_space = gym.spaces.Box(-1.0, 1.0, spec.shape, np.float32)
-        self._stack = FrameStacker(frame_stack, image_size, image_size)
-        self.observation_space = self._stack.space
-        self.metadata = {**self.metadata,
-                         "render_fps": round(1.0 / (self._env.control_timestep() * self.action_repeat))}
-        self._rng: np.random.Generator | None = None
+        self._set_up(
+            split=split, render_mode=render_mode, frame_stack=frame_stack,
+            frame_shape=(image_size, image_size), action_shape=spec.shape, action_repeat=action_repeat,
+            max_episode_steps=self.steps_of(episode_frames, action_repeat),
+            render_fps=self.fps_of(self._env.control_timestep(), action_repeat),
+        )
         self._background_name, self._frames, self._closed = background, 0, False
         try:
             self._env.reset()
@@ -116,10 +112,9 @@ class DMCEnv(gym.Env):
         :return: ``(observation, info)``
         """
         super().reset(seed=seed)
-        if seed is not None or self._rng is None:
-            task_seed, distraction_seed = self.np_random.integers(2**31, size=2)
-            self._env.task.random.seed(int(task_seed))
-            self._rng = distraction_rng(int(distraction_seed), self.split)
+        task_seed = self._reseed(seed)
+        if task_seed is not None:
+            self._env.task.random.seed(task_seed)
         self._env.reset()
         self._frames = 0
         if self._background is not None:
@@ -132,8 +127,7 @@ class DMCEnv(gym.Env):
         :param action: in ``[-1, 1]``, rescaled to the task's action bounds
         :return: ``(observation, reward, terminated, truncated, info)``
         """
-        action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        action = self._action_low + (action + 1.0) * 0.5 * (self._action_high - self._action_low)
+        action = self.rescale(action, self._action_low, self._action_high)
         reward = 0.0
         for _ in range(self.action_repeat):
             time_step = self._env.step(action)
@@ -145,10 +139,6 @@ class DMCEnv(gym.Env):
         truncated = not terminated and (time_step.last() or self._frames >= self.episode_frames)
         obs = self._stack.push(self._observe())
         return obs, float(reward), terminated, truncated, {"background": self._background_name}
-
-    def render(self) -> np.ndarray | None:
-        """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""
-        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None
 
     @property
     def physics(self):

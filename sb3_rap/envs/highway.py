@@ -6,16 +6,15 @@ when the ego car crashes or leaves the road (both end the episode).
 """
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 
-from sb3_rap.envs.frame_stack import FrameStacker
+from sb3_rap.envs.pixel_env import PixelEnv
 from sb3_rap.validation import HIGHWAY_RULES, check_call
 
 VIEW_METRES = 50.0  # road length shown across the image
 
 
-class HighwayPixelsEnv(gym.Env):
+class HighwayPixelsEnv(PixelEnv):
     """highway-env's highway seen from above.
 
     :param image_size: rendered frames are ``image_size x image_size``
@@ -32,7 +31,6 @@ class HighwayPixelsEnv(gym.Env):
     """
 
     argument_rules = HIGHWAY_RULES
-    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, image_size: int = 84, frame_stack: int = 3, lanes: int = 4, vehicles: int = 50,
                  episode_steps: int = 600, policy_frequency: int = 5, simulation_frequency: int = 5,
@@ -44,10 +42,7 @@ class HighwayPixelsEnv(gym.Env):
         except ModuleNotFoundError as exc:
             raise ModuleNotFoundError("the highway env needs highway-env: "
                                       "pip install 'sb3-rap[highway]'") from exc
-        self.split, self.render_mode = split, render_mode
         self.distance_scale, self.collision_penalty = distance_scale, collision_penalty
-        self.action_repeat = 1
-        self.max_episode_steps = episode_steps
         # highway-env's fast variant: only the ego car's collisions are checked (the others' are O(n^2)).
         self._env = HighwayEnvFast(render_mode="rgb_array", config={
             "action": {"type": "ContinuousAction"},
@@ -62,10 +57,11 @@ class HighwayPixelsEnv(gym.Env):
             "scaling": image_size / VIEW_METRES,
             "centering_position": [0.3, 0.5],
         })
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self._stack = FrameStacker(frame_stack, image_size, image_size)
-        self.observation_space = self._stack.space
-        self.metadata = {**self.metadata, "render_fps": policy_frequency}
+        self._set_up(
+            split=split, render_mode=render_mode, frame_stack=frame_stack,
+            frame_shape=(image_size, image_size), action_shape=(2,), action_repeat=1,
+            max_episode_steps=episode_steps, render_fps=policy_frequency,
+        )
         self._x = 0.0
 
     def _observe(self) -> np.ndarray:
@@ -103,10 +99,6 @@ class HighwayPixelsEnv(gym.Env):
         info = {"crashed": bool(info["crashed"]), "speed": float(info["speed"])}
         truncated = bool(truncated) and not terminated
         return self._stack.push(self._observe()), reward, bool(terminated), truncated, info
-
-    def render(self) -> np.ndarray | None:
-        """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""
-        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None
 
     def close(self):
         """Close highway-env's viewer."""

@@ -12,13 +12,11 @@ import math
 import os
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.envs.classic_control.pendulum import PendulumEnv
 
 from sb3_rap.envs.backgrounds import composite, make_background
-from sb3_rap.envs.frame_stack import FrameStacker
-from sb3_rap.envs.splits import distraction_rng
+from sb3_rap.envs.pixel_env import PixelEnv
 from sb3_rap.validation import PENDULUM_RULES, check_call, check_id_kwargs
 
 SKY, ROD, PIVOT = (40, 60, 230), (240, 140, 30), (90, 90, 90)
@@ -46,7 +44,7 @@ def draw_pendulum(theta: float, size: int) -> np.ndarray:
     return frame
 
 
-class PixelPendulumEnv(gym.Env):
+class PixelPendulumEnv(PixelEnv):
     """Pendulum swing-up seen as stacked frames over a background.
 
     :param background: ``"none"`` (blue sky), ``"natural"`` (real video), ``"noise"`` or ``"color"``
@@ -62,7 +60,6 @@ class PixelPendulumEnv(gym.Env):
     """
 
     argument_rules = PENDULUM_RULES
-    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, background: str = "natural", split: str = "train", image_size: int = 48,
                  frame_stack: int = 3, action_repeat: int = 2, episode_frames: int = 200,
@@ -70,16 +67,17 @@ class PixelPendulumEnv(gym.Env):
                  render_mode: str | None = None, id_kwargs: dict[str, Any] | None = None):
         check_call(PixelPendulumEnv, self, locals())
         check_id_kwargs(type(self).__name__, id_kwargs, locals())
-        self.background_kind, self.split, self.image_size = background, split, image_size
-        self.action_repeat, self.episode_frames, self.render_mode = action_repeat, episode_frames, render_mode
-        self.max_episode_steps = math.ceil(episode_frames / action_repeat)
+        self.background_kind = background
+        self.image_size = image_size
+        self.episode_frames = episode_frames
         self._pendulum = PendulumEnv()
         self._background = make_background(background, split, image_size, video_dir, max_frames)
-        self._stack = FrameStacker(frame_stack, image_size, image_size)
-        self.observation_space = self._stack.space
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / (self._pendulum.dt * action_repeat))}
-        self._rng: np.random.Generator | None = None
+        self._set_up(
+            split=split, render_mode=render_mode, frame_stack=frame_stack,
+            frame_shape=(image_size, image_size), action_shape=(1,), action_repeat=action_repeat,
+            max_episode_steps=self.steps_of(episode_frames, action_repeat),
+            render_fps=self.fps_of(self._pendulum.dt, action_repeat),
+        )
         self._background_name, self._frames = background, 0
 
     def _observe(self) -> np.ndarray:
@@ -96,12 +94,7 @@ class PixelPendulumEnv(gym.Env):
         :return: ``(observation, info)``
         """
         super().reset(seed=seed)
-        if seed is not None or self._rng is None:
-            physics_seed, distraction_seed = self.np_random.integers(2**31, size=2)
-            self._pendulum.reset(seed=int(physics_seed))
-            self._rng = distraction_rng(int(distraction_seed), self.split)
-        else:
-            self._pendulum.reset()
+        self._pendulum.reset(seed=self._reseed(seed))  # None: the pendulum's own stream goes on
         self._frames = 0
         if self._background is not None:
             self._background_name = self._background.reset(self._rng)
@@ -124,6 +117,3 @@ class PixelPendulumEnv(gym.Env):
         obs = self._stack.push(self._observe())
         return obs, reward, False, self._frames >= self.episode_frames, {"background": self._background_name}
 
-    def render(self) -> np.ndarray | None:
-        """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""
-        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None

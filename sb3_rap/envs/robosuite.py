@@ -5,18 +5,16 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-from sb3_rap.envs.frame_stack import FrameStacker
+from sb3_rap.envs.pixel_env import PixelEnv
 from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
-from sb3_rap.envs.splits import distraction_rng
 from sb3_rap.validation import ROBOSUITE_RULES, check_call, check_id_kwargs
 
 ROBOTS = {"Door": "Panda", "TwoArmPegInHole": ["Panda", "Panda"]}
 
 
-class RobosuiteEnv(gym.Env):
+class RobosuiteEnv(PixelEnv):
     """A robosuite manipulation task seen through one camera.
 
     :param task: ``"Door"`` or ``"TwoArmPegInHole"`` (other robosuite tasks work with ``robots=``)
@@ -34,7 +32,6 @@ class RobosuiteEnv(gym.Env):
     """
 
     argument_rules = ROBOSUITE_RULES
-    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, task: str = "Door", distracted: bool = False, split: str = "train",
                  image_size: int = 128, frame_stack: int = 3, camera: str = "agentview", horizon: int = 500,
@@ -52,11 +49,11 @@ class RobosuiteEnv(gym.Env):
         except Exception as exc:  # robosuite loads the OpenGL backend at import time
             raise gl_backend_error(exc) from exc
         from sb3_rap.envs.robosuite_randomization import SceneRandomizer
-        self.task, self.distracted, self.split = task, distracted, split
-        self.image_size, self.camera, self.horizon = image_size, camera, horizon
-        self.render_mode = render_mode
-        self.action_repeat = 1
-        self.max_episode_steps = horizon
+        self.task = task
+        self.distracted = distracted
+        self.image_size = image_size
+        self.camera = camera
+        self.horizon = horizon
         try:
             # Images are rendered by this class, not by robosuite's observables; no hard reset keeps
             # resets fast (the scene is re-drawn in place instead).
@@ -71,11 +68,11 @@ class RobosuiteEnv(gym.Env):
         self._randomizer = SceneRandomizer(self._env.sim.model._model, camera) if distracted else None
         low, high = self._env.action_spec
         self._action_low, self._action_high = low, high
-        self.action_space = gym.spaces.Box(-1.0, 1.0, low.shape, np.float32)
-        self._stack = FrameStacker(frame_stack, image_size, image_size)
-        self.observation_space = self._stack.space
-        self.metadata = {**self.metadata, "render_fps": control_freq}
-        self._rng: np.random.Generator | None = None
+        self._set_up(
+            split=split, render_mode=render_mode, frame_stack=frame_stack,
+            frame_shape=(image_size, image_size), action_shape=low.shape, action_repeat=1,
+            max_episode_steps=horizon, render_fps=control_freq,
+        )
         self._t = 0
 
     def _observe(self) -> np.ndarray:
@@ -93,11 +90,10 @@ class RobosuiteEnv(gym.Env):
         :return: ``(observation, info)``
         """
         super().reset(seed=seed)
-        if seed is not None or self._rng is None:
-            task_seed, distraction_seed = self.np_random.integers(2**31, size=2)
+        task_seed = self._reseed(seed)
+        if task_seed is not None:
             # robosuite's placement sampler and robots hold this generator: reseed it in place.
-            self._env.rng.bit_generator.state = np.random.default_rng(int(task_seed)).bit_generator.state
-            self._rng = distraction_rng(int(distraction_seed), self.split)
+            self._env.rng.bit_generator.state = np.random.default_rng(task_seed).bit_generator.state
         self._env.reset()
         if self._randomizer is not None:
             self._randomizer.randomize(self._rng)
@@ -111,16 +107,11 @@ class RobosuiteEnv(gym.Env):
         :param action: in ``[-1, 1]``, rescaled to robosuite's action bounds
         :return: ``(observation, reward, terminated, truncated, info)``
         """
-        action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        action = self._action_low + (action + 1.0) * 0.5 * (self._action_high - self._action_low)
+        action = self.rescale(action, self._action_low, self._action_high)
         _, reward, _, info = self._env.step(action)
         self._t += 1
         obs = self._stack.push(self._observe())
         return obs, float(reward), False, self._t >= self.horizon, info
-
-    def render(self) -> np.ndarray | None:
-        """:return: the newest observed ``(H, W, 3)`` frame, or ``None`` without ``render_mode``"""
-        return self._stack.latest.copy() if self.render_mode == "rgb_array" else None
 
     @property
     def sim(self):
