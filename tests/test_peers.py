@@ -113,6 +113,14 @@ def test_logs_its_own_losses(algo):
         assert np.isfinite(model.logger.name_to_value[f"train/{key}"]), key
 
 
+@pytest.mark.parametrize("algo", ALGOS)
+def test_logs_the_mean_q_and_td_target(algo):
+    model = algo("MlpPolicy", make_pendulum(), **tiny_kwargs(algo, pixels=False, learning_starts=20))
+    model.learn(30)
+    for key in ("train/q_mean", "train/target_q_mean"):
+        assert np.isfinite(model.logger.name_to_value[key]), key
+
+
 def _options(algo: type) -> dict:
     return dict(OPTIONS.get(algo, dict(rap_coef=0.3)))
 

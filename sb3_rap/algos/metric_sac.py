@@ -208,8 +208,8 @@ class MetricSAC(SAC):
         self.objective_optimizer = None
         if self.objective is not None and self._objective_parameters():
             # Algorithm 1 step 8 (and steps 6-7): its own Adam over the encoder and the heads, beside the
-            # critic's Adam over Q-heads and encoder (Table 2 lists an encoder learning rate of its own);
-            # with aux_update="joint" the heads only (the encoder is stepped by the critic's Adam)
+            # critic's Adam over Q-heads and encoder (Table 2's encoder rate equals the Q-networks', so both take
+            # learning_rate); with aux_update="joint" the heads only (the critic's Adam steps the encoder)
             self.objective_optimizer = self.policy.optimizer_class(
                 self._objective_parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
             )
@@ -280,6 +280,7 @@ class MetricSAC(SAC):
         optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.objective_optimizer is not None:
             optimizers.append(self.objective_optimizer)
+        # alpha's optimiser keeps its own ent_coef_learning_rate (Table 2); SB3's SAC would reset it here
         self._update_learning_rate(optimizers)
 
         logs: dict[str, list[th.Tensor]] = defaultdict(list)
@@ -310,9 +311,11 @@ class MetricSAC(SAC):
     def _losses(
         self, data: Any, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
     ) -> tuple[th.Tensor, th.Tensor, Optional[th.Tensor]]:
-        """One encoder pass with gradient (M augmented copies of s), one target pass without (K copies
-        of s', and s when the objective needs phi_bar(s)); :return: phi(s) of the first copy, the critic
-        loss and the objective's loss (None without an objective)."""
+        """The losses of one batch: one encoder pass with gradient (M augmented copies of s), one target
+        pass without (K copies of s', and s when the objective needs phi_bar(s)).
+
+        :return: phi(s) of the first copy, the critic loss and the objective's loss (None without an
+            objective)"""
         m, batch_size = self.n_augmentations, data.rewards.shape[0]
         discounts = data.discounts if getattr(data, "discounts", None) is not None else self.gamma
         needs_z_target = self.objective is not None and self.objective.needs_target_embedding
@@ -329,8 +332,12 @@ class MetricSAC(SAC):
 
         loss_fn = F.smooth_l1_loss if self.critic_loss == "huber" else F.mse_loss
         target_q = target_q.repeat(m, 1)
-        critic_loss = sum(loss_fn(q, target_q) for q in self.policy.q_values(self.critic, z_all, data.actions.repeat(m, 1)))
+        q_values = self.policy.q_values(self.critic, z_all, data.actions.repeat(m, 1))
+        critic_loss = sum(loss_fn(q, target_q) for q in q_values)
         logs["critic_loss"].append(critic_loss.detach())
+        # mean Q and TD target: the earliest sign of divergence
+        logs["q_mean"].append(th.stack([q.detach().mean() for q in q_values]).mean())
+        logs["target_q_mean"].append(target_q.detach().float().mean())
         z = z_all[:batch_size]
         if self.objective is None:
             return z, critic_loss, None

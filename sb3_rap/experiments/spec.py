@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import itertools
 import json
 from collections.abc import Mapping, Sequence
@@ -143,7 +144,8 @@ def expand_grid(
         specs += [
             RunSpec(variant_label(algo, assignment), algo, task, int(seed), hyperparams) for seed in seeds
         ]
-    repeated = sorted({s.run_id for s in specs if [t.run_id for t in specs].count(s.run_id) > 1})
+    counts = collections.Counter(s.run_id for s in specs)
+    repeated = sorted(run_id for run_id, n in counts.items() if n > 1)
     if repeated:
         raise ConfigError(f"runs named twice (a method, task or seed given twice?): {', '.join(repeated)}")
     return specs

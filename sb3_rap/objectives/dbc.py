@@ -55,7 +55,9 @@ class DBCObjective(AuxiliaryObjective):
         per_dimension: bool = True,
     ) -> None:
         super().__init__()
-        self.bisim_coef, self.dynamics_coef, self.reward_coef = bisim_coef, dynamics_coef, reward_coef
+        self.bisim_coef = bisim_coef
+        self.dynamics_coef = dynamics_coef
+        self.reward_coef = reward_coef
         self.per_dimension = per_dimension
         self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds)
         # DBC's reward decoder: Linear -> LayerNorm -> ReLU -> Linear, a point prediction

@@ -31,7 +31,8 @@ class MICoObjective(AuxiliaryObjective):
 
     def __init__(self, mico_weight: float = 0.5, beta: float = 0.1) -> None:
         super().__init__()
-        self.mico_weight, self.beta = mico_weight, beta
+        self.mico_weight = mico_weight
+        self.beta = beta
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
         return mico_distance(x, y, self.beta)  # MICo's U, y from the target encoder

@@ -71,10 +71,14 @@ class RAPObjective(AuxiliaryObjective):
         super().__init__()
         if next_state_distance not in NEXT_STATE_DISTANCES:
             raise ValueError(f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}")
-        self.rap_coef, self.dynamics_coef, self.reward_coef = rap_coef, dynamics_coef, reward_coef
+        self.rap_coef = rap_coef
+        self.dynamics_coef = dynamics_coef
+        self.reward_coef = reward_coef
         self.angle_weight = angle_weight
-        self.reward_correction, self.learned_dynamics = reward_correction, learned_dynamics
-        self.next_state_distance, self.huber = next_state_distance, huber
+        self.reward_correction = reward_correction
+        self.learned_dynamics = learned_dynamics
+        self.next_state_distance = next_state_distance
+        self.huber = huber
         if next_state_encoder not in NEXT_STATE_ENCODERS:
             raise ValueError(f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}")
         self.next_state_encoder = next_state_encoder
