@@ -9,6 +9,7 @@ import sb3_rap.envs
 from sb3_rap import RAPSAC
 from sb3_rap.algos.registry import ALGORITHMS, DEFAULT_CONF_DIR
 from sb3_rap.experiments.config import ConfigError, check_file, config_path
+from sb3_rap.experiments.zoo_files import OWN, render
 from sb3_rap.zoo import enjoy_argv, main, parse_kwargs, register_algos, train_argv
 
 DMC_TASK = "DMC-cartpole-swingup-natural-v0"
@@ -37,6 +38,12 @@ TINY = [
 @pytest.fixture(scope="module")
 def configs():
     return {algo: check_file(config_path(algo)) for algo in ALGORITHMS}
+
+
+@pytest.mark.parametrize("algo", list(OWN))
+def test_config_files_are_in_sync_with_their_one_source(algo):
+    rewrite = "rewrite them: python -m sb3_rap.experiments.zoo_files"
+    assert config_path(algo).read_text() == render(algo), rewrite
 
 
 def test_every_algorithm_has_a_checked_config_for_every_env(configs):
