@@ -197,6 +197,13 @@ class FrameStackReplayBuffer(ReplayBuffer):
         # fancy indexing made fresh arrays: share their memory instead of copying (a 9x84x84 batch is 8 MB)
         return ReplayBufferSamples(*(self.to_torch(array, copy=False) for array in data))
 
+    def to_torch(self, array: np.ndarray, copy: bool = True) -> th.Tensor:
+        """On CUDA, through pinned host memory with a non-blocking copy (no host wait per sample);
+        elsewhere SB3's ``as_tensor``."""
+        if self.device.type != "cuda":
+            return super().to_torch(array, copy)
+        return th.from_numpy(np.ascontiguousarray(array)).pin_memory().to(self.device, non_blocking=True)
+
     def __getstate__(self) -> dict[str, Any]:
         # Until the ring wraps, only its first n_frames slots hold frames: pickle just those (a view).
         state = self.__dict__.copy()

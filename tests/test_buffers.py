@@ -297,3 +297,22 @@ def test_sac_cnn_policy_trains_and_replay_buffer_round_trips(tmp_path):
     want = ours.replay_buffer.sample(32)
     assert all(th.equal(a, b) for a, b in zip(got[:5], want[:5]))
     loaded.learn(20, reset_num_timesteps=False)  # and goes on collecting into the loaded buffer
+
+
+@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
+    not th.cuda.is_available(), reason="no CUDA device"))])
+def test_samples_reach_the_device_with_the_stored_values(device):
+    """On CUDA the copy goes through pinned memory without blocking; the values are the buffer's."""
+    space = spaces.Box(0, 255, (6, 8, 8), np.uint8)
+    buffer = FrameStackReplayBuffer(10, space, spaces.Box(-1, 1, (1,)), device=device)
+    rng = np.random.default_rng(0)
+    obs = rng.integers(0, 255, (1, 6, 8, 8), dtype=np.uint8)
+    for _ in range(4):
+        next_obs = np.concatenate([obs[:, 3:], rng.integers(0, 255, (1, 3, 8, 8), dtype=np.uint8)], 1)
+        buffer.add(obs, next_obs, np.zeros((1, 1)), np.ones(1), np.zeros(1), [{}])
+        obs = next_obs
+    array = rng.integers(0, 255, (4, 6, 8, 8), dtype=np.uint8)
+    tensor = buffer.to_torch(array)
+    assert tensor.device.type == device
+    assert th.equal(tensor.cpu(), th.from_numpy(array))
+    assert buffer.sample(4).observations.device.type == device
