@@ -57,8 +57,9 @@ def run_demo(
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "rapsac")
 
-    eval_env = Monitor(gym.make(env_id, split="eval", **env_kwargs))
+    eval_env = Monitor(gym.make(env_id, split="eval", render_mode="rgb_array", **env_kwargs))
     mean, std = evaluate_policy(model, eval_env, n_eval_episodes=eval_episodes, deterministic=True)
+    random_mean = random_policy_return(eval_env, eval_episodes, seed)
     result = {
         "algo": "RAPSAC",
         "env": env_id,
@@ -69,10 +70,66 @@ def run_demo(
         "eval_episodes": eval_episodes,
         "eval_return_mean": float(mean),
         "eval_return_std": float(std),
+        "random_policy_return_mean": random_mean,
         "train_seconds": round(train_seconds, 1),
         "torch": torch.__version__,
     }
     (out / "result.json").write_text(json.dumps(result, indent=2))
+    plot_training(env, mean, random_mean, out / "curve.png")
+    save_clip(model, eval_env, seed, out / "episode.gif")
     print(json.dumps(result, indent=2))
-    print(f"saved {out / 'rapsac.zip'} and {out / 'result.json'}")
+    print(f"held-out footage, {eval_episodes} episodes: RAPSAC {mean:.1f} +- {std:.1f}, random policy {random_mean:.1f}")
+    for name in ("rapsac.zip", "result.json", "curve.png", "episode.gif"):
+        print(f"saved {out / name}")
     return result
+
+
+def random_policy_return(env: gym.Env, episodes: int, seed: int) -> float:
+    """Mean return of uniformly random actions on ``env`` (the reference the demo's return is read against)."""
+    env.action_space.seed(seed)
+    returns = []
+    for episode in range(episodes):
+        env.reset(seed=seed + episode)
+        done, total = False, 0.0
+        while not done:
+            _, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+            total, done = total + float(reward), terminated or truncated
+        returns.append(total)
+    return float(sum(returns) / len(returns))
+
+
+def plot_training(env: Monitor, eval_mean: float, random_mean: float, path: Path) -> None:
+    """The training episodes' returns against agent steps, beside the held-out evaluation and random policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    steps = np.cumsum(env.get_episode_lengths())
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(steps, env.get_episode_rewards(), "o-", label="training episodes (train footage)")
+    ax.axhline(eval_mean, color="C1", label="RAPSAC, held-out footage")
+    ax.axhline(random_mean, color="grey", ls=":", label="random policy, held-out footage")
+    ax.set(xlabel="agent steps", ylabel="episode return", title="sb3-rap demo: RAPSAC")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def save_clip(model: RAPSAC, env: gym.Env, seed: int, path: Path, max_frames: int = 100) -> None:
+    """A GIF of the first ``max_frames`` agent steps of one deterministic episode, distractions included."""
+    from PIL import Image
+
+    obs, _ = env.reset(seed=seed)
+    frames = [env.render()]
+    for _ in range(max_frames - 1):
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(action)
+        frames.append(env.render())
+        if terminated or truncated:
+            break
+    images = [Image.fromarray(frame) for frame in frames]
+    fps = env.metadata.get("render_fps", 10)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
