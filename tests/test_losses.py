@@ -211,3 +211,35 @@ def test_terminations_can_be_ignored():
     j = torch.tensor([1, 2, 0])
     d = objective._next_state_distance(_terminal_batch([1.0, 0.0, 1.0]), j, None, None)
     torch.testing.assert_close(d, objective._next_state_distance(_terminal_batch([0.0] * 3), j, None, None))
+
+
+def test_reward_scale_std_divides_the_rap_target_rewards_by_their_running_std(monkeypatch):
+    """reward_scale="std": Eq. 15 with r / std and sigma_r / std, std an exponential average of the
+    batch variances (the first batch's to start, momentum 0.99), frozen in eval mode."""
+    perm = torch.tensor([2, 0, 3, 1])
+    monkeypatch.setattr(rap_module, "random_pairs", lambda n, device: perm)
+    batch = _objective_batch()
+    torch.manual_seed(0)
+    plain = RAPObjective(3, 2, hidden=8)
+    torch.manual_seed(0)
+    scaled = RAPObjective(3, 2, hidden=8, reward_scale="std")
+    _, logs = scaled(batch)
+    var = batch.rewards.var()
+    assert scaled.reward_var.item() == pytest.approx(var.item())
+    # the same loss as the plain objective on rewards divided by the std, its reward std divided too
+    mu_r, s_r = plain.reward_head(batch.z)
+    std = var.sqrt()
+    d = plain.distance(batch.z, batch.z[perm])
+    d_next = plain._next_state_distance(batch, perm, *plain.dynamics_head(batch.z, batch.actions))
+    r, s = batch.rewards[:, 0] / std, s_r[:, 0] / std
+    expected = rap_loss(d, d_next, r, r[perm], s, s[perm], batch.gamma)
+    assert logs["rap_loss"].item() == pytest.approx(expected.item(), rel=1e-5)
+    second = _objective_batch()
+    second.rewards.mul_(3.0)
+    scaled(second)
+    assert scaled.reward_var.item() == pytest.approx(0.99 * var.item() + 0.01 * 9.0 * var.item(), rel=1e-5)
+    scaled.eval()
+    scaled(second)
+    assert scaled.reward_var.item() == pytest.approx(0.99 * var.item() + 0.01 * 9.0 * var.item(), rel=1e-5)
+    with pytest.raises(ValueError, match="reward_scale"):
+        RAPObjective(3, 2, reward_scale="max")

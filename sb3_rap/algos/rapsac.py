@@ -74,6 +74,8 @@ class RAPSAC(MetricSAC):
     :param absorbing_terminals: a terminated transition's next state in the RAP target is the
         absorbing state, embedded at the origin (ours; the paper's tasks never terminate, so it changes
         nothing there); False ignores terminations
+    :param reward_scale: "std" measures the RAP target's rewards in units of their running std
+        (ours, a probe: docs/learning.md section 6); "none" as the paper
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -100,6 +102,7 @@ class RAPSAC(MetricSAC):
         residual_dynamics: Optional[bool] = None,
         next_state_encoder: Optional[str] = None,
         absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
+        reward_scale: str = RAP_DEFAULTS["reward_scale"],
         head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: Optional[str] = None,
         max_grad_norm: Optional[float] = None,
@@ -127,6 +130,7 @@ class RAPSAC(MetricSAC):
         self.residual_dynamics = resolved["residual_dynamics"]
         self.next_state_encoder = resolved["next_state_encoder"]
         self.absorbing_terminals = absorbing_terminals
+        self.reward_scale = reward_scale
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -154,4 +158,5 @@ class RAPSAC(MetricSAC):
             residual_dynamics=self.residual_dynamics,
             next_state_encoder=self.next_state_encoder,
             absorbing_terminals=self.absorbing_terminals,
+            reward_scale=self.reward_scale,
         )

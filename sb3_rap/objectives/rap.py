@@ -11,6 +11,7 @@ from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricB
 
 NEXT_STATE_DISTANCES = ("rap", "w2")
 NEXT_STATE_ENCODERS = ("online", "target")
+REWARD_SCALES = ("none", "std")
 
 
 class RAPObjective(AuxiliaryObjective):
@@ -45,6 +46,9 @@ class RAPObjective(AuxiliaryObjective):
         state of the RAP target: "target" phi_bar(s) (needs ``batch.z_target``) or "online" phi(s)
     :param absorbing_terminals: a terminated transition's next state is the absorbing state (see
         ``_next_state_distance``); False ignores terminations, as the paper's never-ending tasks allow
+    :param reward_scale: "std" measures the rewards of the RAP target in units of their running std
+        (a constant factor on the whole metric, so its ranking and Thm 5.3's bound keep their form);
+        "none" uses them as they are
     """
 
     learns_distance = True
@@ -67,8 +71,14 @@ class RAPObjective(AuxiliaryObjective):
         residual_dynamics: bool = False,
         next_state_encoder: str = "target",
         absorbing_terminals: bool = True,
+        reward_scale: str = "none",
     ) -> None:
         super().__init__()
+        if reward_scale not in REWARD_SCALES:
+            raise ValueError(f"reward_scale must be one of {REWARD_SCALES}, got {reward_scale!r}")
+        self.reward_scale = reward_scale
+        # running variance of the batch rewards (negative: not seen yet), saved with the objective
+        self.register_buffer("reward_var", torch.tensor(-1.0))
         if next_state_distance not in NEXT_STATE_DISTANCES:
             raise ValueError(f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}")
         self.rap_coef = rap_coef
@@ -126,6 +136,15 @@ class RAPObjective(AuxiliaryObjective):
         both_alive = (alive * alive[j]).squeeze(-1) > 0
         return torch.where(both_alive, self.distance(x, x[j]), norms + norms[j])
 
+    def _reward_std(self, rewards: Tensor, momentum: float = 0.99) -> Tensor:
+        """Running std of the batch rewards (exponential average of the variance; the first batch's
+        variance to start), updated in training mode only; floored at 1e-4 for constant rewards."""
+        if self.training:
+            with torch.no_grad():
+                var = rewards.float().var()
+                self.reward_var.copy_(torch.where(self.reward_var < 0, var, momentum * self.reward_var + (1 - momentum) * var))
+        return self.reward_var.clamp_min(1e-8).sqrt()
+
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
         mu_r, sigma_r = self.reward_head(z)
@@ -137,6 +156,9 @@ class RAPObjective(AuxiliaryObjective):
         d = self.distance(z, z[j])
         d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
         r, s = batch.rewards.squeeze(-1), sigma_r.squeeze(-1)
+        if self.reward_scale == "std":
+            scale = self._reward_std(batch.rewards)
+            r, s = r / scale, s / scale
         loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
 
         total = self.rap_coef * loss_rap + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
