@@ -77,8 +77,8 @@ class RAPObjective(AuxiliaryObjective):
         if reward_scale not in REWARD_SCALES:
             raise ValueError(f"reward_scale must be one of {REWARD_SCALES}, got {reward_scale!r}")
         self.reward_scale = reward_scale
-        # running variance of the batch rewards (negative: not seen yet), saved with the objective
-        self.register_buffer("reward_var", torch.tensor(-1.0))
+        if reward_scale == "std":  # running variance of the batch rewards (negative: none seen yet), saved
+            self.register_buffer("reward_var", torch.tensor(-1.0))
         if next_state_distance not in NEXT_STATE_DISTANCES:
             raise ValueError(f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}")
         self.rap_coef = rap_coef
