@@ -473,7 +473,9 @@ def check_arguments(
 
 
 def keyword_defaults(factory: Callable) -> dict[str, Any]:
-    """:param factory: a class or a function
+    """Keyword defaults, read where they are stated.
+
+    :param factory: a class or a function
     :return: the defaults of its own arguments by name, so that a class passing them on (an algorithm to
         its objective) states none of them again"""
     parameters = inspect.signature(factory).parameters.values()

@@ -63,7 +63,9 @@ def register(
 
 
 def algorithm(name: str) -> Algorithm:
-    """:param name: an algorithm name, e.g. ``"rapsac"``
+    """A registered algorithm by name.
+
+    :param name: an algorithm name, e.g. ``"rapsac"``
     :return: its entry
     :raises ValueError: naming the known algorithms"""
     try:

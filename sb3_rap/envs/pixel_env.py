@@ -32,7 +32,9 @@ class PixelEnv(gym.Env):
         max_episode_steps: int,
         render_fps: int,
     ) -> None:
-        """:param split: ``"train"`` or ``"eval"``
+        """Make the spaces, the frame stack and the attributes every env has.
+
+        :param split: ``"train"`` or ``"eval"``
         :param render_mode: ``None`` or ``"rgb_array"``
         :param frame_stack: frames in an observation
         :param frame_shape: ``(height, width)`` of a frame
@@ -52,12 +54,16 @@ class PixelEnv(gym.Env):
 
     @staticmethod
     def steps_of(frames: int, action_repeat: int) -> int:
-        """:return: agent steps of an episode of ``frames`` frames (the last step may be cut short)"""
+        """Episode length in agent steps.
+
+        :return: agent steps of an episode of ``frames`` frames (the last step may be cut short)"""
         return math.ceil(frames / action_repeat)
 
     @staticmethod
     def fps_of(frame_seconds: float, action_repeat: int) -> int:
-        """:return: agent steps per second when a frame is ``frame_seconds`` of simulated time"""
+        """``render_fps``.
+
+        :return: agent steps per second when a frame is ``frame_seconds`` of simulated time"""
         return round(1.0 / (frame_seconds * action_repeat))
 
     def _reseed(self, seed: int | None, simulator_seed: bool = True) -> int | None:
@@ -77,11 +83,15 @@ class PixelEnv(gym.Env):
 
     @staticmethod
     def rescale(action: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-        """:param action: in ``[-1, 1]`` (clipped to it)
+        """An action of the convention for a simulator with other bounds.
+
+        :param action: in ``[-1, 1]`` (clipped to it)
         :return: the action mapped affinely onto ``[low, high]``, float64"""
         action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
         return low + (action + 1.0) * 0.5 * (high - low)
 
     def render(self) -> np.ndarray | None:
-        """:return: the newest observed frame ``(H, W, 3)``, or ``None`` without ``render_mode``"""
+        """The newest observed frame.
+
+        :return: ``(H, W, 3)`` (CARLA: ``(H, 5W, 3)``), or ``None`` without ``render_mode``"""
         return self._stack.latest.copy() if self.render_mode == "rgb_array" else None

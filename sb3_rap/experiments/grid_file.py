@@ -85,7 +85,9 @@ def save_grid(grid: dict[str, Any], out: str | Path) -> Path:
 
 
 def grid_specs(grid: dict[str, Any]) -> list[RunSpec]:
-    """:param grid: from :func:`resolve_grid`
+    """The runs of a grid, checked before anything is written.
+
+    :param grid: from :func:`resolve_grid`
     :return: its runs: the ``overrides`` file, then ``set``, merged over each config section (all checked)
     :raises ValueError: for an overrides file that is not a mapping, or a bad run (see ``expand_grid``)"""
     overrides = read_yaml(grid["overrides"]) if grid["overrides"] else {}

@@ -116,7 +116,9 @@ def _aliased(ids: list[str], anchor: str, body: str) -> str:
 
 
 def render(algo: str) -> str:
-    """:param algo: one of the package's own algorithms (a key of ``OWN``)
+    """One config file's text.
+
+    :param algo: one of the package's own algorithms (a key of ``OWN``)
     :return: the text of its ``zoo_configs/<algo>.yml``"""
     dmc = "\n".join(
         _aliased([dmc_id(domain, task, b) for b in BACKGROUNDS], f"{domain}-{task}",
