@@ -1,7 +1,7 @@
 """A replay buffer for frame-stacked image observations that stores each frame once."""
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -179,7 +179,7 @@ class FrameStackReplayBuffer(ReplayBuffer):
             frames[numbers % len(frames)] = self.frames[numbers % capacity]
         self.frames = frames
 
-    def _get_samples(self, batch_inds: np.ndarray, env: Optional[VecNormalize] = None) -> ReplayBufferSamples:
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
         # Same draw as SB3's ReplayBuffer, so that a seeded sample picks the same transitions.
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
         stacked = (len(batch_inds), *self.obs_shape)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import contextlib
 from collections import defaultdict
-from typing import Any, ClassVar, Optional, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch as th
@@ -101,8 +101,8 @@ class MetricSAC(SAC):
     }
     argument_rules: ClassVar[dict[str, Rule]] = ALGORITHM_RULES
     policy: MetricSACPolicy
-    objective: Optional[AuxiliaryObjective]
-    objective_optimizer: Optional[th.optim.Optimizer]
+    objective: AuxiliaryObjective | None
+    objective_optimizer: th.optim.Optimizer | None
 
     # Augmentation hook (DrQ): obs copies for the Q loss (M) and next-obs copies for the target (K).
     n_augmentations: int = 1
@@ -120,9 +120,9 @@ class MetricSAC(SAC):
         gamma: float = 0.99,
         train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
-        action_noise: Optional[ActionNoise] = None,
-        replay_buffer_class: Optional[type[ReplayBuffer]] = None,
-        replay_buffer_kwargs: Optional[dict[str, Any]] = None,
+        action_noise: ActionNoise | None = None,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
         n_steps: int = 1,
         ent_coef: str | float = "auto_0.1",
@@ -132,14 +132,14 @@ class MetricSAC(SAC):
         target_entropy: str | float = "auto",
         aux_update: str = "separate",
         critic_loss: str = "mse",
-        max_grad_norm: Optional[float] = None,
+        max_grad_norm: float | None = None,
         mixed_precision: bool = False,
         weight_init: str = "orthogonal",
         stats_window_size: int = 100,
-        tensorboard_log: Optional[str] = None,
-        policy_kwargs: Optional[dict[str, Any]] = None,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
         verbose: int = 0,
-        seed: Optional[int] = None,
+        seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
@@ -232,7 +232,7 @@ class MetricSAC(SAC):
             and space.shape[0] // channels >= 2
         )
 
-    def _make_objective(self) -> Optional[AuxiliaryObjective]:
+    def _make_objective(self) -> AuxiliaryObjective | None:
         """The auxiliary objective on the shared encoder; None for plain pixel SAC."""
         return None
 
@@ -257,7 +257,7 @@ class MetricSAC(SAC):
         total_timesteps: int,
         callback: MaybeCallback = None,
         log_interval: int = 4,
-        tb_log_name: Optional[str] = None,
+        tb_log_name: str | None = None,
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfMetricSAC:
@@ -310,7 +310,7 @@ class MetricSAC(SAC):
 
     def _losses(
         self, data: Any, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
-    ) -> tuple[th.Tensor, th.Tensor, Optional[th.Tensor]]:
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
         """The losses of one batch: one encoder pass with gradient (M augmented copies of s), one target
         pass without (K copies of s', and s when the objective needs phi_bar(s)).
 
@@ -360,10 +360,12 @@ class MetricSAC(SAC):
             return self._augment(observations)
         return th.cat([self._augment(observations) for _ in range(self.n_augmentations)])
 
-    def _critic_and_objective_step(self, critic_loss: th.Tensor, aux_loss: Optional[th.Tensor]) -> None:
-        """"separate": two optimiser steps on one forward pass (Algorithm 1 steps 3 and 6-8), both
-        gradients taken at the current parameters before either optimiser moves them.
-        "joint": one backward of the sum through the critic's optimiser (and the heads')."""
+    def _critic_and_objective_step(self, critic_loss: th.Tensor, aux_loss: th.Tensor | None) -> None:
+        """Step the critic and the objective on one forward pass.
+
+        ``aux_update="separate"``: two optimiser steps (Algorithm 1 steps 3 and 6-8), both gradients
+        taken at the current parameters before either optimiser moves them. ``"joint"``: one backward
+        of the sum through the critic's optimiser (and the heads')."""
         separate = aux_loss is not None and self.aux_update == "separate"
         if separate:
             aux_params = self._objective_parameters()

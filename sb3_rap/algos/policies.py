@@ -9,7 +9,7 @@ extractor), so the wiring is owned here.
 from __future__ import annotations
 
 import contextlib
-from typing import Any, ClassVar, Iterator, Optional
+from typing import Any, ClassVar, Iterator
 
 import torch as th
 from gymnasium import spaces
@@ -97,14 +97,14 @@ class MetricSACPolicy(SACPolicy):
         observation_space: spaces.Space,
         action_space: spaces.Box,
         lr_schedule: Schedule,
-        net_arch: Optional[list[int] | dict[str, list[int]]] = None,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
         log_std_bounds: tuple[float, float] = LOG_STD_BOUNDS,
         features_extractor_class: type[BaseFeaturesExtractor] = PixelEncoder,
-        features_extractor_kwargs: Optional[dict[str, Any]] = None,
+        features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: Optional[dict[str, Any]] = None,
+        optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         **sac_kwargs: Any,
     ) -> None:
@@ -151,7 +151,7 @@ class MetricSACPolicy(SACPolicy):
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.set_training_mode(False)
 
-    def make_actor(self, features_extractor: Optional[BaseFeaturesExtractor] = None) -> BoundedActor:
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> BoundedActor:
         kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
         return BoundedActor(**kwargs, log_std_bounds=self.log_std_bounds).to(self.device)
 

@@ -1,7 +1,7 @@
 """RAPSAC: SAC with the RAP behavioural-metric loss (Chen & Pan, NeurIPS 2022)."""
 from __future__ import annotations
 
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.objectives.rap import RAPObjective
@@ -91,21 +91,21 @@ class RAPSAC(MetricSAC):
         preset: str = "default",
         rap_coef: float = RAP_DEFAULTS["rap_coef"],
         dynamics_coef: float = RAP_DEFAULTS["dynamics_coef"],
-        reward_coef: Optional[float] = None,
-        angle_weight: Optional[float] = None,
+        reward_coef: float | None = None,
+        angle_weight: float | None = None,
         reward_correction: bool = RAP_DEFAULTS["reward_correction"],
         learned_dynamics: bool = RAP_DEFAULTS["learned_dynamics"],
-        next_state_distance: Optional[str] = None,
-        rap_huber: Optional[bool] = None,
-        reward_sigma_bounds: Optional[tuple[float, float]] = None,
+        next_state_distance: str | None = None,
+        rap_huber: bool | None = None,
+        reward_sigma_bounds: tuple[float, float] | None = None,
         dynamics_sigma_bounds: tuple[float, float] = RAP_DEFAULTS["dynamics_sigma_bounds"],
-        residual_dynamics: Optional[bool] = None,
-        next_state_encoder: Optional[str] = None,
+        residual_dynamics: bool | None = None,
+        next_state_encoder: str | None = None,
         absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
         reward_scale: str = RAP_DEFAULTS["reward_scale"],
         head_hidden: int = RAP_DEFAULTS["hidden"],
-        critic_loss: Optional[str] = None,
-        max_grad_norm: Optional[float] = None,
+        critic_loss: str | None = None,
+        max_grad_norm: float | None = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
@@ -60,8 +60,8 @@ def compare_to_exact(
     model: Any,
     observations: np.ndarray,
     mdp: FiniteMDP,
-    distance: Optional[Distance] = None,
-    exact: Optional[np.ndarray] = None,
+    distance: Distance | None = None,
+    exact: np.ndarray | None = None,
 ) -> LearnedComparison:
     """The learned distance matrix of ``model`` on one observation per state, beside the exact metric.
 

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -43,8 +42,8 @@ class FiniteMDP:
         R: np.ndarray,
         pi: np.ndarray,
         gamma: float,
-        reward_var: Optional[np.ndarray] = None,
-        features: Optional[np.ndarray] = None,
+        reward_var: np.ndarray | None = None,
+        features: np.ndarray | None = None,
     ) -> None:
         self.P = _finite_array("P", P, ndim=3)
         n_states, n_actions = self.P.shape[0], self.P.shape[1]

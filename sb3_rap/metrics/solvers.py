@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable
 
 import numpy as np
 
@@ -33,7 +33,7 @@ def fixed_point(
     n_states: int,
     tol: float = 1e-8,
     max_iter: int = 100_000,
-    d0: Optional[np.ndarray] = None,
+    d0: np.ndarray | None = None,
 ) -> FixedPointResult:
     """Iterate ``d <- F(d)`` until ``||d_k - d*||_inf <= gamma / (1 - gamma) * ||d_k - d_k-1||_inf``
     (true of any gamma-contraction) is at most ``tol``.

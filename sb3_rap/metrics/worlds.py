@@ -1,7 +1,7 @@
 """Small MDPs to run the exact metrics on: a grid world, a chain and random MDPs."""
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -18,7 +18,7 @@ def grid_world(
     goal_reward: float = 1.0,
     wall_penalty: float = 0.5,
     reward_std: float = 0.0,
-    goal: Optional[tuple[int, int]] = None,
+    goal: tuple[int, int] | None = None,
 ) -> FiniteMDP:
     """A ``size`` x ``size`` grid; the four actions move one cell (a move into the wall stays).
 

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import torch
 from torch import Tensor, nn
@@ -22,7 +21,7 @@ class MetricBatch:
 
     z: Tensor
     z_next: Tensor
-    z_target: Optional[Tensor]
+    z_target: Tensor | None
     actions: Tensor
     rewards: Tensor
     dones: Tensor
