@@ -3,10 +3,12 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+from stable_baselines3.common.type_aliases import GymEnv
+
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.objectives.dbc import DBCObjective
 from sb3_rap.validation import DBCSAC_RULES, Rule, check_call, keyword_defaults
-
 
 DBC_DEFAULTS = keyword_defaults(DBCObjective)
 
@@ -40,8 +42,8 @@ class DBCSAC(MetricSAC):
 
     def __init__(
         self,
-        policy: Any,
-        env: Any,
+        policy: str | type[MetricSACPolicy],
+        env: GymEnv | str,
         bisim_coef: float = DBC_DEFAULTS["bisim_coef"],
         dynamics_coef: float = DBC_DEFAULTS["dynamics_coef"],
         reward_coef: float = DBC_DEFAULTS["reward_coef"],

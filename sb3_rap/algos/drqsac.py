@@ -4,8 +4,10 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import torch as th
+from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.nn.augment import random_shift
 from sb3_rap.validation import DRQSAC_RULES, Rule, check_call
 
@@ -32,8 +34,8 @@ class DrQSAC(MetricSAC):
 
     def __init__(
         self,
-        policy: Any,
-        env: Any,
+        policy: str | type[MetricSACPolicy],
+        env: GymEnv | str,
         image_pad: int = 4,
         n_augmentations: int = 2,
         _init_setup_model: bool = True,

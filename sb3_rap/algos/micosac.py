@@ -3,10 +3,12 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+from stable_baselines3.common.type_aliases import GymEnv
+
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.objectives.mico import MICoObjective
 from sb3_rap.validation import MICOSAC_RULES, Rule, check_call, keyword_defaults
-
 
 MICO_DEFAULTS = keyword_defaults(MICoObjective)
 
@@ -33,8 +35,8 @@ class MICoSAC(MetricSAC):
 
     def __init__(
         self,
-        policy: Any,
-        env: Any,
+        policy: str | type[MetricSACPolicy],
+        env: GymEnv | str,
         mico_weight: float = MICO_DEFAULTS["mico_weight"],
         beta: float = MICO_DEFAULTS["beta"],
         _init_setup_model: bool = True,

@@ -3,7 +3,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from stable_baselines3.common.type_aliases import GymEnv
+
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.validation import check_call
 
 
@@ -14,6 +17,6 @@ class PixelSAC(MetricSAC):
     changes one word; it takes exactly :class:`MetricSAC`'s arguments.
     """
 
-    def __init__(self, policy: Any, env: Any, **kwargs: Any) -> None:
+    def __init__(self, policy: str | type[MetricSACPolicy], env: GymEnv | str, **kwargs: Any) -> None:
         check_call(PixelSAC, self, locals())  # a misspelt keyword names PixelSAC, not MetricSAC.__init__
         super().__init__(policy, env, **kwargs)

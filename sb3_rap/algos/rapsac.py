@@ -3,7 +3,10 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+from stable_baselines3.common.type_aliases import GymEnv
+
 from sb3_rap.algos.metric_sac import MetricSAC
+from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.objectives.rap import RAPObjective
 from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call, keyword_defaults
 
@@ -86,8 +89,8 @@ class RAPSAC(MetricSAC):
 
     def __init__(
         self,
-        policy: Any,
-        env: Any,
+        policy: str | type[MetricSACPolicy],
+        env: GymEnv | str,
         preset: str = "default",
         rap_coef: float = RAP_DEFAULTS["rap_coef"],
         dynamics_coef: float = RAP_DEFAULTS["dynamics_coef"],
