@@ -220,13 +220,15 @@ def report(out: Path) -> None:
                          f"| {rank:.1f} | {cos:.2f} | {std:.2f} |")
         lines.append("")
         fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
-        for m in methods:
+        for colour, m in enumerate(methods):
             curves = [r["curve"] for r in task_runs if r["method"] == m]
             steps = [p["step"] for p in curves[0]]
             for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
-                ax.plot(steps, np.median(values, 0), label=m)
-                ax.fill_between(steps, np.percentile(values, 25, 0), np.percentile(values, 75, 0), alpha=0.15)
+                colour_m = plt.cm.tab20(colour % 20)  # distinct colours for up to 20 methods
+                ax.plot(steps, np.median(values, 0), label=m, color=colour_m)
+                ax.fill_between(steps, np.percentile(values, 25, 0), np.percentile(values, 75, 0), alpha=0.15,
+                                color=colour_m)
         for key, ax in zip(("random", "best_constant"), (axes[0], axes[0])):
             if key in ref:
                 ax.axhline(ref[key], color="grey", ls=":" if key == "random" else "--", lw=1, label=key.replace("_", " "))
