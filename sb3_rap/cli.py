@@ -158,7 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_parser = functools.partial(sub.add_parser, formatter_class=_HelpFormatter)
     p = add_parser("demo", help="train RAPSAC on a distracted DMC task (short budget) and evaluate it",
                    description="Train RAPSAC on a distracted DMC task for a short budget, evaluate it on\n"
-                               "the held-out footage (split eval), save the model and result.json.")
+                               "the held-out footage (split eval) beside a random policy, save the model,\n"
+                               "result.json, a training curve (curve.png) and a clip (episode.gif).")
     p.add_argument("--env", default=DEMO_ENV, help="registered env id (docs/envs.md)")
     p.add_argument("--timesteps", type=int, default=1000, help="agent steps (x action repeat = env frames)")
     p.add_argument("--learning-starts", type=int, default=250,
@@ -168,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the model and the envs")
     p.add_argument("--bf16", action=argparse.BooleanOptionalAction, default=True,
                    help="bf16 autocast for the updates (--no-bf16: the fp32 reference)")
-    p.add_argument("--out", default="results/demo", help="folder for rapsac.zip and result.json")
+    p.add_argument("--out", default="results/demo", help="folder for rapsac.zip, result.json, curve.png and episode.gif")
     p.set_defaults(func=demo)
 
     p = add_parser("run", help="train methods x tasks x seeds into a results folder")
