@@ -78,7 +78,7 @@ class RAPSAC(MetricSAC):
         absorbing state, embedded at the origin (ours; the paper's tasks never terminate, so it changes
         nothing there); False ignores terminations
     :param reward_scale: "std" measures the RAP target's rewards in units of their running std
-        (ours, a probe: docs/learning.md section 6); "none" as the paper
+        (ours, a probe: docs/learning.md section 4); "none" as the paper
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
