@@ -45,11 +45,13 @@ class RAPSAC(MetricSAC):
     dynamics model predicts from the target encoder's phi_bar(s) (the text after Eq. 15 names
     phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is k = 10 instead of 1e-5:
     with the paper's k the distance reads only norms, cannot rank pairs (docs/learning.md, section 5)
-    and turns a LayerNorm embedding towards one direction on pixels (section 4). ``preset="paper"`` is Eq. 15 as printed, the prediction from
-    the online phi(s) that the same loss trains; on Pendulum it learned, peaked and then collapsed
-    (docs/learning.md). ``preset="official"`` follows the authors' released code: angle weight 1e-6,
-    per-dimension W2 next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL
-    weight 0.5, critic gradient clipping at 40. An argument left at None takes its preset value; an
+    and turns a LayerNorm embedding towards one direction on pixels (section 1b). A terminated
+    transition leads to the absorbing state (``absorbing_terminals``, section 1c).
+    ``preset="paper"`` is Eq. 15 as printed (k = 1e-5), the prediction from the online phi(s) that
+    the same loss trains; on Pendulum it learned, peaked and then collapsed (docs/learning.md).
+    ``preset="official"`` follows the authors' released code: angle weight 1e-6, per-dimension W2
+    next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL weight 0.5,
+    critic gradient clipping at 40. An argument left at None takes its preset value; an
     explicit one overrides it.
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class

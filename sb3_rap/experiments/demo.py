@@ -78,14 +78,15 @@ def run_demo(
     plot_training(env, mean, random_mean, out / "curve.png")
     save_clip(model, eval_env, seed, out / "episode.gif")
     print(json.dumps(result, indent=2))
-    print(f"held-out footage, {eval_episodes} episodes: RAPSAC {mean:.1f} +- {std:.1f}, random policy {random_mean:.1f}")
+    print(f"held-out footage, {eval_episodes} episodes: RAPSAC {mean:.1f} +- {std:.1f}, "
+          f"random policy {random_mean:.1f}")
     for name in ("rapsac.zip", "result.json", "curve.png", "episode.gif"):
         print(f"saved {out / name}")
     return result
 
 
 def random_policy_return(env: gym.Env, episodes: int, seed: int) -> float:
-    """Mean return of uniformly random actions on ``env`` (the reference the demo's return is read against)."""
+    """Mean return of uniformly random actions on ``env``, the reference the demo's return is read against."""
     env.action_space.seed(seed)
     returns = []
     for episode in range(episodes):
@@ -99,7 +100,7 @@ def random_policy_return(env: gym.Env, episodes: int, seed: int) -> float:
 
 
 def plot_training(env: Monitor, eval_mean: float, random_mean: float, path: Path) -> None:
-    """The training episodes' returns against agent steps, beside the held-out evaluation and random policy."""
+    """Training episodes' returns against agent steps, beside the held-out evaluation and random policy."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -119,7 +119,9 @@ class RAPObjective(AuxiliaryObjective):
         undefined), 0 between two absorbing states; as a Gaussian (W2) it is the point mass at 0.
         The paper's tasks never terminate, so there this changes nothing.
         """
-        alive = 1.0 - batch.dones.float() if self.absorbing_terminals else torch.ones_like(batch.dones, dtype=torch.float)
+        alive = 1.0 - batch.dones.float()
+        if not self.absorbing_terminals:
+            alive = torch.ones_like(alive)
         if not self.learned_dynamics:  # App. D.1 ablation: the sampled next observations
             return self._rap_next_state_distance(batch.z_next * alive, j, alive)
         if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
@@ -138,11 +140,12 @@ class RAPObjective(AuxiliaryObjective):
 
     def _reward_std(self, rewards: Tensor, momentum: float = 0.99) -> Tensor:
         """Running std of the batch rewards (exponential average of the variance; the first batch's
-        variance to start), updated in training mode only; floored at 1e-4 for constant rewards."""
+        variance to start), updated in training mode only; the std is floored at 1e-4 for constant rewards."""
         if self.training:
             with torch.no_grad():
                 var = rewards.float().var()
-                self.reward_var.copy_(torch.where(self.reward_var < 0, var, momentum * self.reward_var + (1 - momentum) * var))
+                averaged = momentum * self.reward_var + (1 - momentum) * var
+                self.reward_var.copy_(torch.where(self.reward_var < 0, var, averaged))
         return self.reward_var.clamp_min(1e-8).sqrt()
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
