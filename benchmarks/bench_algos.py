@@ -11,6 +11,7 @@ process's CPU time (user + system), the steadier figure on a machine shared with
     python benchmarks/bench_algos.py                 # 5 warm-up + 10 timed steps each
     python benchmarks/bench_algos.py --steps 5 --rounds 5 --threads 1
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,20 +44,26 @@ def main() -> None:
     transitions = make_transitions(args.buffer, args.image_size, args.action_dim)
     env = ImageSpaces(args.image_size, args.action_dim)
     models = {
-        algo.__name__: fill(algo("CnnPolicy", env, buffer_size=args.buffer, seed=0, device="cpu",
-                                 mixed_precision=args.bf16), transitions)
+        algo.__name__: fill(
+            algo("CnnPolicy", env, buffer_size=args.buffer, seed=0, device="cpu", mixed_precision=args.bf16),
+            transitions,
+        )
         for algo in ALGOS
     }
     for model in models.values():
         model.train(gradient_steps=args.warmup, batch_size=args.batch_size)
-    runs = {name: (lambda m=m: m.train(gradient_steps=args.steps, batch_size=args.batch_size))
-            for name, m in models.items()}
+    runs = {
+        name: (lambda m=m: m.train(gradient_steps=args.steps, batch_size=args.batch_size))
+        for name, m in models.items()
+    }
     rates = time_rounds(runs, args.steps, args.rounds)
 
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch_size}, "
-          f"{type(models['PixelSAC'].replay_buffer).__name__}, "
-          f"9x{args.image_size}x{args.image_size}, {'bf16 autocast' if args.bf16 else 'fp32'}, "
-          f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} round(s)")
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch_size}, "
+        f"{type(models['PixelSAC'].replay_buffer).__name__}, "
+        f"9x{args.image_size}x{args.image_size}, {'bf16 autocast' if args.bf16 else 'fp32'}, "
+        f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} round(s)"
+    )
     print(ratio_table(rates, "PixelSAC"))
 
 

@@ -13,6 +13,7 @@ reset frame repeated to fill the stack), then measured side by side in this one 
     python benchmarks/bench_buffer.py            # 20K transitions, ~1 min, ~3 GB of RAM
     python benchmarks/bench_buffer.py --full     # 100K transitions, ~15 GB of RAM
 """
+
 from __future__ import annotations
 
 import argparse
@@ -90,7 +91,9 @@ def time_sampling(buffers, rounds: int) -> list[float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--full", action="store_true", help="100K transitions instead of 20K")
     parser.add_argument("--rounds", type=int, default=300, help="sample() calls per buffer")
     args = parser.parse_args()
@@ -100,8 +103,10 @@ def main() -> None:
     sb3, sb3_stats = build_and_fill(ReplayBuffer, n)
     ours_ms, sb3_ms = time_sampling([ours, sb3], args.rounds)
 
-    print(f"{n} transitions of {OBS_SPACE.shape} uint8, episodes of {EPISODE_STEPS} steps (truncated), "
-          f"frame = {3 * SIZE * SIZE} B, stack = {OBS_SPACE.shape[0] * SIZE * SIZE} B")
+    print(
+        f"{n} transitions of {OBS_SPACE.shape} uint8, episodes of {EPISODE_STEPS} steps (truncated), "
+        f"frame = {3 * SIZE * SIZE} B, stack = {OBS_SPACE.shape[0] * SIZE * SIZE} B"
+    )
     print(f"{'':30}{'FrameStack':>14}{'SB3':>14}{'SB3 / ours':>12}")
     rows = [
         ("bytes per transition", "bytes_per_transition", 1, "{:14,.0f}"),
@@ -113,8 +118,10 @@ def main() -> None:
         a, b = ours_stats[key] / scale, sb3_stats[key] / scale
         print(f"{label:30}{fmt.format(a)}{fmt.format(b)}{b / a:12.2f}")
     print(f"{'sample(128) median (ms)':30}{ours_ms:14.2f}{sb3_ms:14.2f}{sb3_ms / ours_ms:12.2f}")
-    print(f"sampling time ours / SB3: {ours_ms / sb3_ms:.2f} (target <= 1.2); "
-          f"memory SB3 / ours: {sb3_stats['bytes_per_transition'] / ours_stats['bytes_per_transition']:.2f} (target >= 5)")
+    print(
+        f"sampling time ours / SB3: {ours_ms / sb3_ms:.2f} (target <= 1.2); "
+        f"memory SB3 / ours: {sb3_stats['bytes_per_transition'] / ours_stats['bytes_per_transition']:.2f} (target >= 5)"
+    )
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ Prints markdown tables: agent steps/s (and frames/s = steps x action repeat) of 
 each env, measured one after another in this run; and, per DMC task, the time of one render next to
 the time of compositing one natural-video frame onto it (the target is < 10% of the render).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,8 +56,9 @@ def compositing_cost(domain: str, task: str, fast_render: bool, repeats: int) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=100, help="agent steps per env (robosuite: half)")
     parser.add_argument("--only", default="dmc,robosuite,highway", help="comma-separated families")
     args = parser.parse_args()
@@ -66,11 +68,15 @@ def main() -> None:
     runs = []
     if "dmc" in families:
         runs += [(dmc_id(d, t, b), b, {}) for d, t in PAPER_TASKS for b in BACKGROUNDS]
-        runs += [(dmc_id(d, t, "natural"), "natural, fast_render", {"fast_render": True})
-                 for d, t in PAPER_TASKS]
+        runs += [
+            (dmc_id(d, t, "natural"), "natural, fast_render", {"fast_render": True}) for d, t in PAPER_TASKS
+        ]
     if "robosuite" in families:
-        runs += [(robosuite_id(t, d), "distracted" if d else "plain", {"steps": args.steps // 2})
-                 for t in ROBOSUITE_TASKS for d in (False, True)]
+        runs += [
+            (robosuite_id(t, d), "distracted" if d else "plain", {"steps": args.steps // 2})
+            for t in ROBOSUITE_TASKS
+            for d in (False, True)
+        ]
     if "highway" in families:
         runs.append(("Highway-pixels-v0", "plain", {}))
     for env_id, mode, kwargs in runs:
@@ -85,8 +91,11 @@ def main() -> None:
             for fast in (False, True):
                 render, blend = compositing_cost(domain, task, fast, repeats=max(args.steps // 2, 10))
                 name = "fast_render" if fast else "paper (shadows)"
-                print(f"| {domain}-{task} | {name} | {1e3 * render:.2f} | {1e3 * blend:.3f} | "
-                      f"{100 * blend / render:.1f}% |", flush=True)
+                print(
+                    f"| {domain}-{task} | {name} | {1e3 * render:.2f} | {1e3 * blend:.3f} | "
+                    f"{100 * blend / render:.1f}% |",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

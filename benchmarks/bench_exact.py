@@ -6,6 +6,7 @@ shift-MICo) over the distinct pairs.
 
     python benchmarks/bench_exact.py --seeds 0 1 2 3 4 --out results/bench_exact
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,13 @@ import numpy as np
 import torch
 from scipy.stats import spearmanr
 
-from sb3_rap.metrics import chain_world, pairwise_distances, rap_metric, shift_mico_metric, train_metric_encoder
+from sb3_rap.metrics import (
+    chain_world,
+    pairwise_distances,
+    rap_metric,
+    shift_mico_metric,
+    train_metric_encoder,
+)
 from sb3_rap.nn.distances import mico_distance, rap_distance
 from sb3_rap.nn.encoders import PixelEncoder, VectorEncoder
 from sb3_rap.objectives.mico import MICoObjective
@@ -73,7 +80,9 @@ def learned_matrix(encoder, distance, observation: str, renders: int = 8) -> np.
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--out", default="results/bench_exact")
@@ -102,23 +111,33 @@ def main() -> None:
                     observe = render
                 train_metric_encoder(mdp, encoder, objective, observe, steps=args.steps, seed=seed)
                 d = learned_matrix(encoder, distance, observation)
-                row = dict(observation=observation, objective=name, k=k, seed=seed,
-                           spearman_rap=float(spearmanr(d[i, j], exact_rap[i, j]).statistic),
-                           spearman_shift_mico=float(spearmanr(d[i, j], exact_shift[i, j]).statistic))
+                row = dict(
+                    observation=observation,
+                    objective=name,
+                    k=k,
+                    seed=seed,
+                    spearman_rap=float(spearmanr(d[i, j], exact_rap[i, j]).statistic),
+                    spearman_shift_mico=float(spearmanr(d[i, j], exact_shift[i, j]).statistic),
+                )
                 rows.append(row)
                 print(f"[{time.time() - start:.0f}s] {row}", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "rows.json").write_text(json.dumps(rows, indent=1))
-    lines = [f"exact RAP vs exact shift-MICo: Spearman {between:.3f}", "",
-             "| observations | objective | k | Spearman vs exact RAP (per seed) | median | vs exact shift-MICo (median) |",
-             "| --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"exact RAP vs exact shift-MICo: Spearman {between:.3f}",
+        "",
+        "| observations | objective | k | Spearman vs exact RAP (per seed) | median | vs exact shift-MICo (median) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
     for observation in ("vector", "pixels"):
         for name, k in variants:
             sel = [r for r in rows if (r["observation"], r["objective"], r["k"]) == (observation, name, k)]
             per_seed = ", ".join(f"{r['spearman_rap']:.2f}" for r in sel)
-            lines.append(f"| {observation} | {name} | {k:g} | {per_seed} | {np.median([r['spearman_rap'] for r in sel]):.3f} "
-                         f"| {np.median([r['spearman_shift_mico'] for r in sel]):.3f} |")
+            lines.append(
+                f"| {observation} | {name} | {k:g} | {per_seed} | {np.median([r['spearman_rap'] for r in sel]):.3f} "
+                f"| {np.median([r['spearman_shift_mico'] for r in sel]):.3f} |"
+            )
     (out / "report.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -24,6 +24,7 @@ The breakdown comes from timing wrappers put around the pieces of the training e
     MUJOCO_GL=egl python benchmarks/bench_learn.py                       # 100 random + 50 update steps
     MUJOCO_GL=egl python benchmarks/bench_learn.py --learning-starts 200 --updates 200
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,8 +43,18 @@ from sb3_rap import RAPSAC
 from sb3_rap.callbacks import DistractionEvalCallback
 
 ENV_ID = "DMC-cartpole-swingup-natural-v0"
-PIECES = ("rendering", "compositing", "physics and wrappers", "acting", "buffer add", "buffer sample",
-          "update", "logging", "evaluation", "other")
+PIECES = (
+    "rendering",
+    "compositing",
+    "physics and wrappers",
+    "acting",
+    "buffer add",
+    "buffer sample",
+    "update",
+    "logging",
+    "evaluation",
+    "other",
+)
 
 
 class Stopwatch:
@@ -73,7 +84,9 @@ def variants(common: dict[str, Any]) -> dict[str, Callable[[gym.Env], Any]]:
     }
 
 
-def timed_learn(make: Callable[[gym.Env], Any], fast_render: bool, args: argparse.Namespace) -> tuple[float, dict]:
+def timed_learn(
+    make: Callable[[gym.Env], Any], fast_render: bool, args: argparse.Namespace
+) -> tuple[float, dict]:
     """Train one variant; :return: environment frames per second of ``learn()`` and seconds per piece."""
     model = make(gym.make(ENV_ID, fast_render=fast_render))
     model.set_logger(Logger(folder=None, output_formats=[]))
@@ -115,7 +128,9 @@ def timed_learn(make: Callable[[gym.Env], Any], fast_render: bool, args: argpars
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--learning-starts", type=int, default=100, help="random agent steps before updates")
     parser.add_argument("--updates", type=int, default=50, help="agent steps with one gradient step each")
     parser.add_argument("--eval-episodes", type=int, default=1)
@@ -126,8 +141,10 @@ def main() -> None:
     steps = args.learning_starts + args.updates
     common = dict(buffer_size=steps, learning_starts=args.learning_starts, seed=0, device="cpu")
 
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {ENV_ID} 84x84, "
-          f"{args.learning_starts} random + {args.updates} update steps, {args.eval_episodes} eval episode(s)")
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, {ENV_ID} 84x84, "
+        f"{args.learning_starts} random + {args.updates} update steps, {args.eval_episodes} eval episode(s)"
+    )
     for fast_render in (False, True):
         results = {name: timed_learn(make, fast_render, args) for name, make in variants(common).items()}
         base = results["SB3 SAC CnnPolicy"][0]

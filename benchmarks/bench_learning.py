@@ -7,6 +7,7 @@ median and IQM 95% intervals (rliable), learning curves and the collapse diagnos
 A method is a name of METHODS, optionally with overrides: ``rapsac+residual_dynamics=False``.
 Each run writes ``<out>/runs/<task>/<method>/seed<k>.json`` when it ends; a rerun skips finished runs.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,21 +21,38 @@ import numpy as np
 
 STATE_TASKS = ("Pendulum-v1", "InvertedPendulum-v5", "Reacher-v5")
 STATE_METHODS = (
-    "sac", "pixelsac", "rapsac", "rapsac+preset=paper", "rapsac+preset=official", "dbcsac+per_dimension=False",
-    "rapsac+reward_correction=False", "rapsac+learned_dynamics=False", "micosac", "dbcsac",
-    "rapsac+angle_weight=1e-05", "rapsac+absorbing_terminals=False",  # the default's two departures, undone
+    "sac",
+    "pixelsac",
+    "rapsac",
+    "rapsac+preset=paper",
+    "rapsac+preset=official",
+    "dbcsac+per_dimension=False",
+    "rapsac+reward_correction=False",
+    "rapsac+learned_dynamics=False",
+    "micosac",
+    "dbcsac",
+    "rapsac+angle_weight=1e-05",
+    "rapsac+absorbing_terminals=False",  # the default's two departures, undone
 )
 # Shared by every method on the state tasks (the issue's protocol for Pendulum).
-STATE_KWARGS = dict(learning_rate=1e-3, learning_starts=500, batch_size=128, policy_kwargs=dict(net_arch=[256, 256]))
+STATE_KWARGS = dict(
+    learning_rate=1e-3, learning_starts=500, batch_size=128, policy_kwargs=dict(net_arch=[256, 256])
+)
 # Distracted DMC (natural video, evaluated on the held-out footage), sized for a CPU.
 # DMC cartpole-swingup is the longer run (--tasks DMC-cartpole-swingup-natural-v0 --steps 50000): on 2 CPU
 # cores it needs hours per run before PixelSAC clears the constant action (docs/learning.md).
 PIXEL_TASKS = ("PixelPendulum-natural-v0",)
 PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac", "rapsac+angle_weight=1e-05")
-PIXEL_ENV = {"PixelPendulum-natural-v0": dict(image_size=48),
-             "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True)}
+PIXEL_ENV = {
+    "PixelPendulum-natural-v0": dict(image_size=48),
+    "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True),
+}
 PIXEL_KWARGS = dict(
-    learning_rate=1e-3, learning_starts=1000, batch_size=128, buffer_size=100_000, mixed_precision=True,
+    learning_rate=1e-3,
+    learning_starts=1000,
+    batch_size=128,
+    buffer_size=100_000,
+    mixed_precision=True,
     policy_kwargs=dict(net_arch=[256, 256], features_extractor_kwargs=dict(features_dim=50, channels=32)),
 )
 
@@ -103,7 +121,10 @@ def run_one(job: dict) -> dict:
     class Evaluate(BaseCallback):
         def _on_step(self) -> bool:
             if self.num_timesteps % job["eval_freq"] == 0:
-                point = {"step": self.num_timesteps, "return": evaluate(model, eval_env, job["episodes"], 10_000)}
+                point = {
+                    "step": self.num_timesteps,
+                    "return": evaluate(model, eval_env, job["episodes"], 10_000),
+                }
                 if model.replay_buffer.size() >= 2:
                     point.update(collapse_diagnostics(embeddings(model)))
                 curve.append(point)
@@ -111,8 +132,12 @@ def run_one(job: dict) -> dict:
 
     start = time.time()
     model.learn(job["steps"], callback=Evaluate())
-    result = {**{k: job[k] for k in ("task", "method", "seed", "steps")}, "curve": curve,
-              "final": curve[-1]["return"], "seconds": time.time() - start}
+    result = {
+        **{k: job[k] for k in ("task", "method", "seed", "steps")},
+        "curve": curve,
+        "final": curve[-1]["return"],
+        "seconds": time.time() - start,
+    }
     out.parent.mkdir(parents=True, exist_ok=True)
     if job.get("save_model"):
         model.save(out.with_suffix(".zip"))  # for the report's t-SNE
@@ -141,13 +166,22 @@ def reference_returns(task: str, episodes: int, env_kwargs: dict) -> dict:
     space.seed(0)
     random_return = evaluate(Policy(), env, episodes, 10_000)
     grid = [np.full(space.shape, v, dtype=space.dtype) for v in np.linspace(-1, 1, 9)]
-    grid = [np.clip(a * (space.high - space.low) / 2 + (space.high + space.low) / 2, space.low, space.high) for a in grid]
+    grid = [
+        np.clip(a * (space.high - space.low) / 2 + (space.high + space.low) / 2, space.low, space.high)
+        for a in grid
+    ]
     constant = max(evaluate(Policy(a), env, max(1, episodes // 2), 10_000) for a in grid)
     return {"random": random_return, "best_constant": constant}
 
 
-def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kwargs: dict[str, dict],
-             eval_env_kwargs: dict) -> None:
+def run_grid(
+    args: argparse.Namespace,
+    tasks,
+    methods,
+    base_kwargs: dict,
+    env_kwargs: dict[str, dict],
+    eval_env_kwargs: dict,
+) -> None:
     """:param env_kwargs: keyword arguments of each task's env (by task id; none for a task not in it)"""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -158,22 +192,38 @@ def run_grid(args: argparse.Namespace, tasks, methods, base_kwargs: dict, env_kw
             for method in methods:
                 path = out / "runs" / task / method / f"seed{seed}.json"
                 if not path.exists():
-                    jobs.append(dict(task=task, method=method, seed=seed, steps=args.steps, eval_freq=args.eval_freq,
-                                     episodes=args.episodes, kwargs=base_kwargs, env_kwargs=env_kwargs.get(task, {}),
-                                     eval_env_kwargs=eval_env_kwargs, path=str(path),
-                                     save_model=bool(eval_env_kwargs) and seed == args.seeds[0]))
+                    jobs.append(
+                        dict(
+                            task=task,
+                            method=method,
+                            seed=seed,
+                            steps=args.steps,
+                            eval_freq=args.eval_freq,
+                            episodes=args.episodes,
+                            kwargs=base_kwargs,
+                            env_kwargs=env_kwargs.get(task, {}),
+                            eval_env_kwargs=eval_env_kwargs,
+                            path=str(path),
+                            save_model=bool(eval_env_kwargs) and seed == args.seeds[0],
+                        )
+                    )
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
     start = time.time()
     refs_path = out / "references.json"
     refs = json.loads(refs_path.read_text()) if refs_path.exists() else {}
     for task in tasks:
         if task not in refs:
-            refs[task] = reference_returns(task, args.episodes, {**env_kwargs.get(task, {}), **eval_env_kwargs})
+            refs[task] = reference_returns(
+                task, args.episodes, {**env_kwargs.get(task, {}), **eval_env_kwargs}
+            )
     refs_path.write_text(json.dumps(refs, indent=1))
     with ProcessPoolExecutor(args.workers) as pool:
         for done, result in enumerate(pool.map(run_one, jobs), 1):
-            print(f"[{done}/{len(jobs)} {time.time() - start:.0f}s] {result['task']} {result['method']} "
-                  f"seed {result['seed']}: final {result['final']:.1f} ({result['seconds']:.0f}s)", flush=True)
+            print(
+                f"[{done}/{len(jobs)} {time.time() - start:.0f}s] {result['task']} {result['method']} "
+                f"seed {result['seed']}: final {result['final']:.1f} ({result['seconds']:.0f}s)",
+                flush=True,
+            )
     print(f"grid done in {time.time() - start:.0f}s")
 
 
@@ -199,15 +249,21 @@ def report(out: Path) -> None:
         scores = {m: np.array([r["final"] for r in task_runs if r["method"] == m])[:, None] for m in methods}
         # median over runs (rliable's aggregate_median is the median over tasks of the run means), IQM
         agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])  # noqa: E731
-        points, intervals = library.get_interval_estimates(scores, agg, reps=2000, random_state=np.random.RandomState(0))
+        points, intervals = library.get_interval_estimates(
+            scores, agg, reps=2000, random_state=np.random.RandomState(0)
+        )
         ref = refs.get(task, {})
         seeds = sorted({r["seed"] for r in task_runs})
-        lines += [f"## {task} ({task_runs[0]['steps']} steps, seeds {seeds[0]}-{seeds[-1]}; random policy "
-                  f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})", "",
-                  "Diagnostics: medians over seeds at the last evaluation, of phi(s) on a replay batch of 256 "
-                  "(SB3's SAC has no encoder: its flattened observation).", "",
-                  "| method | final returns (per seed, in seed order) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
-                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        lines += [
+            f"## {task} ({task_runs[0]['steps']} steps, seeds {seeds[0]}-{seeds[-1]}; random policy "
+            f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})",
+            "",
+            "Diagnostics: medians over seeds at the last evaluation, of phi(s) on a replay batch of 256 "
+            "(SB3's SAC has no encoder: its flattened observation).",
+            "",
+            "| method | final returns (per seed, in seed order) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
         for m in methods:
             ends = [r["curve"][-1] for r in task_runs if r["method"] == m]
             rank = np.median([e.get("effective_rank", np.nan) for e in ends])
@@ -216,8 +272,10 @@ def report(out: Path) -> None:
             med, iqm = points[m]
             (ml, il), (mh, ih) = intervals[m]
             per_seed = ", ".join(f"{v:.0f}" for v in scores[m][:, 0])
-            lines.append(f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] "
-                         f"| {rank:.1f} | {cos:.2f} | {std:.2f} |")
+            lines.append(
+                f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] "
+                f"| {rank:.1f} | {cos:.2f} | {std:.2f} |"
+            )
         lines.append("")
         fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
         for colour, m in enumerate(methods):
@@ -227,11 +285,22 @@ def report(out: Path) -> None:
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
                 colour_m = plt.cm.tab20(colour % 20)  # distinct colours for up to 20 methods
                 ax.plot(steps, np.median(values, 0), label=m, color=colour_m)
-                ax.fill_between(steps, np.percentile(values, 25, 0), np.percentile(values, 75, 0), alpha=0.15,
-                                color=colour_m)
+                ax.fill_between(
+                    steps,
+                    np.percentile(values, 25, 0),
+                    np.percentile(values, 75, 0),
+                    alpha=0.15,
+                    color=colour_m,
+                )
         for key, ax in zip(("random", "best_constant"), (axes[0], axes[0])):
             if key in ref:
-                ax.axhline(ref[key], color="grey", ls=":" if key == "random" else "--", lw=1, label=key.replace("_", " "))
+                ax.axhline(
+                    ref[key],
+                    color="grey",
+                    ls=":" if key == "random" else "--",
+                    lw=1,
+                    label=key.replace("_", " "),
+                )
         axes[0].set(title=f"{task}: eval return (median, IQR over seeds)", xlabel="agent steps")
         axes[1].set(title="effective rank of phi(s) on replay batches", xlabel="agent steps")
         axes[2].set(title="mean pairwise cosine of phi(s)", xlabel="agent steps")
@@ -270,7 +339,9 @@ def tsne_figure(out: Path, task: str, methods: list[str]) -> list[str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("what", choices=("state", "pixels", "report"))
     parser.add_argument("--out", default="results/bench_learning/state")
     parser.add_argument("--tasks", nargs="+", help=f"default: {STATE_TASKS} / {PIXEL_TASKS}")
@@ -289,7 +360,10 @@ def main() -> None:
     args.steps = args.steps or (5000 if pixels else 4000)
     tasks = args.tasks or list(PIXEL_TASKS if pixels else STATE_TASKS)
     methods = args.methods or list(PIXEL_METHODS if pixels else STATE_METHODS)
-    base = {**(PIXEL_KWARGS if pixels else STATE_KWARGS), **(method_spec("x+" + "+".join(args.set))[1] if args.set else {})}
+    base = {
+        **(PIXEL_KWARGS if pixels else STATE_KWARGS),
+        **(method_spec("x+" + "+".join(args.set))[1] if args.set else {}),
+    }
     env_kwargs, eval_kwargs = (PIXEL_ENV, dict(split="eval")) if pixels else ({}, {})
     run_grid(args, tasks, methods, base, env_kwargs, eval_kwargs)
     report(Path(args.out))

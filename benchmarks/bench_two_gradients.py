@@ -15,6 +15,7 @@ Every candidate includes the forward pass (batch 128, 9x84x84) and is checked ag
     python benchmarks/bench_two_gradients.py --rounds 5
     python benchmarks/bench_two_gradients.py --rounds 5 --bf16
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,7 +32,9 @@ from sb3_rap.nn.encoders import PixelEncoder
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--batch", type=int, default=128)
     parser.add_argument("--bf16", action="store_true", help="forward under bf16 autocast")
@@ -82,8 +85,12 @@ def main() -> None:
     reference = two_backward()
     for name, run in candidates.items():
         got = run()
-        errors = [((r - g).abs().max() / r.abs().max().clamp_min(1e-30)).item()
-                  for ref, out in zip(reference, got) if out is not None for r, g in zip(ref, out)]
+        errors = [
+            ((r - g).abs().max() / r.abs().max().clamp_min(1e-30)).item()
+            for ref, out in zip(reference, got)
+            if out is not None
+            for r, g in zip(ref, out)
+        ]
         print(f"{name}: largest relative difference to two backward {max(errors):.1e}")
 
     seconds: dict[str, list[float]] = {name: [] for name in candidates}
@@ -93,8 +100,10 @@ def main() -> None:
             run()
             seconds[name].append(time.perf_counter() - start)
     base = statistics.median(seconds["two backward"])
-    print(f"\ntorch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch}, 9x84x84, "
-          f"{'bf16 autocast' if args.bf16 else 'fp32'}, median of {args.rounds} rounds (forward included)\n")
+    print(
+        f"\ntorch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch}, 9x84x84, "
+        f"{'bf16 autocast' if args.bf16 else 'fp32'}, median of {args.rounds} rounds (forward included)\n"
+    )
     print("| candidate | ms | ratio to two backward |\n| --- | --- | --- |")
     for name, values in seconds.items():
         print(f"| {name} | {1000 * statistics.median(values):.0f} | {statistics.median(values) / base:.2f} |")

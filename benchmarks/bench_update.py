@@ -14,6 +14,7 @@ Variants, all on the same buffer stream (random 3x84x84 frames stacked to 9x84x8
     python benchmarks/bench_update.py                    # 3 warm-up + 5 timed steps x 3 rounds
     python benchmarks/bench_update.py --steps 10 --rounds 5
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,12 +48,16 @@ def variants(env: ImageSpaces, buffer: int) -> dict:
         "RAPSAC fp32": lambda: RAPSAC("CnnPolicy", env, **common),
         "PixelSAC bf16": lambda: PixelSAC("CnnPolicy", env, mixed_precision=True, **common),
         "RAPSAC bf16": lambda: RAPSAC("CnnPolicy", env, mixed_precision=True, **common),
-        "RAPSAC joint bf16": lambda: RAPSAC("CnnPolicy", env, mixed_precision=True, aux_update="joint", **common),
+        "RAPSAC joint bf16": lambda: RAPSAC(
+            "CnnPolicy", env, mixed_precision=True, aux_update="joint", **common
+        ),
     }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--steps", type=int, default=5)
     parser.add_argument("--rounds", type=int, default=3)
@@ -67,17 +72,23 @@ def main() -> None:
     models = {name: fill(make(), transitions) for name, make in variants(env, args.buffer).items()}
     for model in models.values():
         model.train(gradient_steps=args.warmup, batch_size=128)
-    runs = {name: (lambda m=m: m.train(gradient_steps=args.steps, batch_size=128)) for name, m in models.items()}
+    runs = {
+        name: (lambda m=m: m.train(gradient_steps=args.steps, batch_size=128)) for name, m in models.items()
+    }
     rates = time_rounds(runs, args.steps, args.rounds)
 
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch 128, 9x84x84, "
-          f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} rounds (median)")
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch 128, 9x84x84, "
+        f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} rounds (median)"
+    )
     print(ratio_table(rates, "SB3 SAC CnnPolicy"))
     for rap in ("RAPSAC fp32", "RAPSAC bf16", "RAPSAC joint bf16"):
         pix = "PixelSAC " + rap.split()[-1]
         print(f"{rap} cost over {pix} (wall): {rates[pix][0] / rates[rap][0]:.2f}x")
-    print(f"RAPSAC fp32 after / before the update-path work (wall): "
-          f"{rates['RAPSAC fp32'][0] / rates['RAPSAC naive fp32'][0]:.2f}x")
+    print(
+        f"RAPSAC fp32 after / before the update-path work (wall): "
+        f"{rates['RAPSAC fp32'][0] / rates['RAPSAC naive fp32'][0]:.2f}x"
+    )
 
 
 if __name__ == "__main__":

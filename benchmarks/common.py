@@ -1,4 +1,5 @@
 """Shared pieces of the update benchmarks: a pixel task's spaces, one buffer stream, interleaved timing."""
+
 from __future__ import annotations
 
 import statistics
@@ -68,8 +69,10 @@ def time_rounds(
 def ratio_table(rates: dict[str, tuple[float, float]], base: str) -> str:
     """Markdown table of steps/s and ratios to ``base``, wall-clock and CPU time."""
     bw, bc = rates[base]
-    lines = [f"| variant | steps/s (wall) | ratio to {base} (wall) | steps/s (CPU time) | ratio (CPU time) |",
-             "| --- | --- | --- | --- | --- |"]
+    lines = [
+        f"| variant | steps/s (wall) | ratio to {base} (wall) | steps/s (CPU time) | ratio (CPU time) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for name, (w, c) in rates.items():
         lines.append(f"| {name} | {w:.2f} | {w / bw:.2f} | {c:.2f} | {c / bc:.2f} |")
     return "\n".join(lines)

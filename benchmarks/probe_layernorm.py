@@ -7,6 +7,7 @@ mean gain, and the collapse diagnostics (docs/learning.md, section 1b).
 
     python benchmarks/probe_layernorm.py rapsac+angle_weight=1e-05 --seed 0 --steps 2500
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,7 +43,9 @@ def layernorm_row(model, step: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("method", help="a bench_learning method label, e.g. rapsac+angle_weight=1e-05")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=2500)

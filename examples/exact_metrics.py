@@ -8,6 +8,7 @@ embedding distance with exact RAP over distinct state pairs.
     python examples/exact_metrics.py                       # figure: results/exact_metrics.png
     python examples/exact_metrics.py --out my.png --learned-seeds 4 [--angle-weight 1e-5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -86,13 +87,17 @@ def learned_vs_exact(seeds: int, steps: int, k: float, reward_scale: float) -> N
     # rewards up to 20 put the exact distances (~15) at the LayerNorm embedding's initial 2n = 16
     mdp = chain_world(10, gamma=0.5, p_right=0.7, reward_scale=reward_scale, reward_std=reward_scale / 10)
     obs = np.eye(mdp.n_states, dtype=np.float32)
-    print(f"\nRAP loss alone on a 10-state chain (gamma 0.5, rewards up to {reward_scale:g}, k={k:g}, "
-          f"{steps} steps), learned vs exact RAP:")
+    print(
+        f"\nRAP loss alone on a 10-state chain (gamma 0.5, rewards up to {reward_scale:g}, k={k:g}, "
+        f"{steps} steps), learned vs exact RAP:"
+    )
     for seed in range(seeds):
         encoder = train_rap_encoder(mdp, obs, steps=steps, angle_weight=k, seed=seed)
         result = compare_to_exact(encoder, obs, mdp, distance=partial(rap_distance, k=k))
-        print(f"  seed {seed}: Spearman {result.spearman:.3f}, "
-              f"value-bound violations {result.violation_rate:.1%}")
+        print(
+            f"  seed {seed}: Spearman {result.spearman:.3f}, "
+            f"value-bound violations {result.violation_rate:.1%}"
+        )
 
 
 def main() -> None:
@@ -125,13 +130,17 @@ def main() -> None:
         "RAP": "RAP (Eq. 9)\n= MICo here (deterministic P)",
     }
     d = {}
-    print(f"{args.size}x{args.size} grid world, gamma {args.gamma}, "
-          f"policy (up, down, left, right) = {tuple(mdp.pi[0])}")
+    print(
+        f"{args.size}x{args.size} grid world, gamma {args.gamma}, "
+        f"policy (up, down, left, right) = {tuple(mdp.pi[0])}"
+    )
     for name, solve in solvers.items():
         result = solve(mdp, tol=args.tol)
         d[name] = result.distance
-        print(f"{name:>15}: {result.iterations} iterations, residual {result.residual:.1e}, "
-              f"error bound {result.error_bound:.1e}")
+        print(
+            f"{name:>15}: {result.iterations} iterations, residual {result.residual:.1e}, "
+            f"error bound {result.error_bound:.1e}"
+        )
     print("\nValue bounds (Theorems 3.2, 3.4, 4.3, 5.3):")
     for name in solvers:
         print(bound_report(name, d[name], gap))
@@ -140,14 +149,18 @@ def main() -> None:
     print(f"RAP == MICo (deterministic transitions): {np.allclose(d['RAP'], d['MICo'], atol=1e-5)}")
     mirror = np.array([col * args.size + row for row in range(args.size) for col in range(args.size)])
     pairs = np.arange(mdp.n_states), mirror
-    print(f"states (row, col) and (col, row) mirror each other (grid and policy are symmetric about the "
-          f"diagonal): max pi-bisimulation distance {d['pi-bisimulation'][pairs].max():.1e}, "
-          f"max MICo {d['MICo'][pairs].max():.2f}")
+    print(
+        f"states (row, col) and (col, row) mirror each other (grid and policy are symmetric about the "
+        f"diagonal): max pi-bisimulation distance {d['pi-bisimulation'][pairs].max():.1e}, "
+        f"max MICo {d['MICo'][pairs].max():.2f}"
+    )
     self_gap = np.diag(expected_abs_reward_gap(mdp))
     varies = np.ptp(mdp.R, axis=1) > 0
-    print(f"Lemma 4.4: E|r_s - r_s'| > 0 at all {varies.sum()} states whose reward depends on the action: "
-          f"{bool((self_gap[varies] > 0).all())}; = 0 at the {(~varies).sum()} others: "
-          f"{bool((self_gap[~varies] == 0).all())}")
+    print(
+        f"Lemma 4.4: E|r_s - r_s'| > 0 at all {varies.sum()} states whose reward depends on the action: "
+        f"{bool((self_gap[varies] > 0).all())}; = 0 at the {(~varies).sum()} others: "
+        f"{bool((self_gap[~varies] == 0).all())}"
+    )
 
     plot({titles[name]: d[name] for name in solvers}, args.size, args.out)
     print(f"\nfigure: {args.out}")

@@ -4,6 +4,7 @@ One row per env / mode / split, one column per episode (the newest frame after a
 
     python examples/show_envs.py results/envs_grid.png [--episodes 4] [--fast-render]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,11 @@ def rows_to_show(fast_render: bool):
         yield f"{domain}-{task} none", dmc_id(domain, task, "none"), dmc
         for background in ("natural", "noise", "color"):
             for split in ("train", "eval"):
-                yield (f"{domain}-{task} {background} {split}", dmc_id(domain, task, background),
-                       {**dmc, "split": split})
+                yield (
+                    f"{domain}-{task} {background} {split}",
+                    dmc_id(domain, task, background),
+                    {**dmc, "split": split},
+                )
     for task in ROBOSUITE_TASKS:
         yield f"{task}", robosuite_id(task, False), {}
         for split in ("train", "eval"):
@@ -57,18 +61,22 @@ def episode_frames(env: gym.Env, episodes: int, steps: int) -> list[np.ndarray]:
 
 def grid_row(label: str, frames: list[np.ndarray]) -> np.ndarray:
     """A labelled row of tiles (BGR, for OpenCV)."""
-    tiles = [cv2.resize(f, (round(TILE * f.shape[1] / f.shape[0]), TILE), interpolation=cv2.INTER_NEAREST)
-             for f in frames]
+    tiles = [
+        cv2.resize(f, (round(TILE * f.shape[1] / f.shape[0]), TILE), interpolation=cv2.INTER_NEAREST)
+        for f in frames
+    ]
     row = np.hstack([np.pad(t, ((2, 2), (2, 2), (0, 0)), constant_values=255) for t in tiles])
     text = np.full((row.shape[0], LABEL_WIDTH, 3), 255, np.uint8)
-    cv2.putText(text, label, (6, row.shape[0] // 2 + 6), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1,
-                cv2.LINE_AA)
+    cv2.putText(
+        text, label, (6, row.shape[0] // 2 + 6), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA
+    )
     return np.hstack([text, row[..., ::-1]])
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("output", nargs="?", default="results/envs_grid.png", help="PNG to write")
     parser.add_argument("--episodes", type=int, default=4, help="columns: one episode each")
     parser.add_argument("--steps", type=int, default=5, help="random steps before the frame is taken")
@@ -85,8 +93,9 @@ def main() -> None:
         env.close()
         print(f"{label}: done")
     width = max(r.shape[1] for r in rows)
-    grid = np.vstack([np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0)), constant_values=255)
-                      for r in rows])
+    grid = np.vstack(
+        [np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0)), constant_values=255) for r in rows]
+    )
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(args.output, grid)
     print(f"wrote {args.output} ({len(rows)} rows)")

@@ -1,4 +1,5 @@
 """A replay buffer for frame-stacked image observations that stores each frame once."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -75,7 +76,9 @@ class FrameStackReplayBuffer(ReplayBuffer):
             )
         self.n_stack = _check_frame_stack_space(observation_space, frame_channels)
         # ReplayBuffer.__init__ would allocate (and check the RAM for) full obs and next_obs arrays.
-        super(ReplayBuffer, self).__init__(buffer_size, observation_space, action_space, device, n_envs=n_envs)
+        super(ReplayBuffer, self).__init__(
+            buffer_size, observation_space, action_space, device, n_envs=n_envs
+        )
         self.buffer_size = max(buffer_size // n_envs, 1)
         self.optimize_memory_usage = False
         self.handle_timeout_termination = handle_timeout_termination
@@ -173,7 +176,9 @@ class FrameStackReplayBuffer(ReplayBuffer):
         capacity = len(self.frames)
         if needed <= capacity:
             return
-        frames = np.zeros((max(needed, int(capacity * (1 + FRAME_HEADROOM))), *self.frames.shape[1:]), self.frames.dtype)
+        frames = np.zeros(
+            (max(needed, int(capacity * (1 + FRAME_HEADROOM))), *self.frames.shape[1:]), self.frames.dtype
+        )
         for start in range(oldest, self.n_frames, 4096):  # in chunks: no temporary copy of the whole ring
             numbers = np.arange(start, min(start + 4096, self.n_frames))
             frames[numbers % len(frames)] = self.frames[numbers % capacity]
@@ -191,7 +196,9 @@ class FrameStackReplayBuffer(ReplayBuffer):
             self.actions[batch_inds, env_indices, :],
             self._normalize_obs(next_obs, env),
             # Only dones that are not due to timeouts (timeouts stay zero without timeout handling)
-            (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(-1, 1),
+            (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(
+                -1, 1
+            ),
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
         )
         # fancy indexing made fresh arrays: share their memory instead of copying (a 9x84x84 batch is 8 MB)

@@ -176,8 +176,10 @@ def main(argv: list[str] | None = None) -> None:
         return
     if not argv or argv[0] not in ("train", "enjoy"):
         given = f"unknown command {argv[0]!r}" if argv else "no command"
-        raise SystemExit(f"{usage}\npython -m sb3_rap.zoo: error: {given}; choose train or enjoy "
-                         "(--help for more; python -m sb3_rap.zoo train --help for rl_zoo3's options)")
+        raise SystemExit(
+            f"{usage}\npython -m sb3_rap.zoo: error: {given}; choose train or enjoy "
+            "(--help for more; python -m sb3_rap.zoo train --help for rl_zoo3's options)"
+        )
     command, rest = argv[0], argv[1:]
     register_algos()
     import rl_zoo3.enjoy

@@ -1,4 +1,5 @@
 """Shared test fixtures: tiny envs so structural tests stay fast."""
+
 from __future__ import annotations
 
 import os

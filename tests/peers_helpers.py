@@ -1,4 +1,5 @@
 """Small real environments and settings shared by the tests of RAP's peers (tests/test_peers*.py)."""
+
 from __future__ import annotations
 
 import os

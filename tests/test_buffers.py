@@ -1,4 +1,5 @@
 """FrameStackReplayBuffer: bit-identical to SB3's ReplayBuffer on the same stream, one frame per transition."""
+
 from __future__ import annotations
 
 import pickle
@@ -28,7 +29,17 @@ class StackedStream:
     zeros, "unshifted" draws every stack at random (no frame-stack structure at all).
     """
 
-    def __init__(self, rng, n_envs, n_stack, frame_shape, padding, episode_steps=(1, 6), palette_size=3, terminate_prob=0.1):
+    def __init__(
+        self,
+        rng,
+        n_envs,
+        n_stack,
+        frame_shape,
+        padding,
+        episode_steps=(1, 6),
+        palette_size=3,
+        terminate_prob=0.1,
+    ):
         self.rng, self.n_envs, self.n_stack, self.padding = rng, n_envs, n_stack, padding
         self.episode_steps, self.terminate_prob = episode_steps, terminate_prob
         self.palette = rng.integers(0, 256, (palette_size, *frame_shape), dtype=np.uint8)
@@ -123,9 +134,13 @@ def storage_bytes(buffer):
     handle_timeout_termination=st.booleans(),
     pickle_at=st.integers(0, 40),
 )
-def test_same_samples_as_sb3(seed, n_envs, n_stack, frame_channels, slots, steps, padding, handle_timeout_termination, pickle_at):
+def test_same_samples_as_sb3(
+    seed, n_envs, n_stack, frame_channels, slots, steps, padding, handle_timeout_termination, pickle_at
+):
     rng = np.random.default_rng(seed)
-    ours, reference = make_buffers(slots * n_envs, n_stack, frame_channels, n_envs, handle_timeout_termination)
+    ours, reference = make_buffers(
+        slots * n_envs, n_stack, frame_channels, n_envs, handle_timeout_termination
+    )
     stream = StackedStream(rng, n_envs, n_stack, (frame_channels, 8, 8), padding)
     for step in range(steps):
         if step == pickle_at:  # a pickled copy goes on exactly where the original was
@@ -151,13 +166,17 @@ def test_ring_grows_for_stacks_that_do_not_shift():
     assert len(ours.frames) <= (10 + 3) * 2 * 3
 
 
-@pytest.mark.parametrize("padding, first, then", [("reset", 1 + 1, 1), ("zero", 2 + 1, 1), ("unshifted", 3 + 3, 3)])
+@pytest.mark.parametrize(
+    "padding, first, then", [("reset", 1 + 1, 1), ("zero", 2 + 1, 1), ("unshifted", 3 + 3, 3)]
+)
 def test_frames_stored_per_transition(padding, first, then):
     """Inside an episode one frame per transition; the first transition also stores the distinct
     frames of the reset obs (reset frame repeated: 1, zeros + reset frame: 2). Stacks that do not
     shift store every next_obs frame."""
     ours, _ = make_buffers(100, 3, 3, n_envs=1)
-    stream = StackedStream(np.random.default_rng(1), 1, 3, (3, 8, 8), padding, (10**9, 10**9), 10_000, terminate_prob=0)
+    stream = StackedStream(
+        np.random.default_rng(1), 1, 3, (3, 8, 8), padding, (10**9, 10**9), 10_000, terminate_prob=0
+    )
     stored = []
     for _ in range(5):
         before = ours.n_frames
@@ -171,7 +190,15 @@ def test_bytes_per_transition_about_one_frame(padding):
     n_stack, frame_channels, size, buffer_size, n_envs = 3, 3, 84, 512, 2
     ours, reference = make_buffers(buffer_size, n_stack, frame_channels, n_envs, size=size)
     capacity = len(ours.frames)
-    stream = StackedStream(np.random.default_rng(2), n_envs, n_stack, (frame_channels, size, size), padding, (20, 40), terminate_prob=0)
+    stream = StackedStream(
+        np.random.default_rng(2),
+        n_envs,
+        n_stack,
+        (frame_channels, size, size),
+        padding,
+        (20, 40),
+        terminate_prob=0,
+    )
     for _ in range(buffer_size // n_envs + 100):  # fill and wrap around
         ours.add(*stream.step())
     assert ours.full and len(ours.frames) == capacity
@@ -239,7 +266,9 @@ def make_env(stacking, size, n_envs=2, n_stack=3):
             return env
         env = gym.wrappers.FrameStackObservation(env, n_stack, padding_type=stacking)
         space = spaces.Box(0, 255, (3 * n_stack, size, size), dtype=np.uint8)
-        return gym.wrappers.TransformObservation(env, lambda o: o.transpose(0, 3, 1, 2).reshape(space.shape), space)
+        return gym.wrappers.TransformObservation(
+            env, lambda o: o.transpose(0, 3, 1, 2).reshape(space.shape), space
+        )
 
     env = DummyVecEnv([single] * n_envs)
     return VecFrameStack(env, n_stack) if stacking == "VecFrameStack" else env
@@ -253,7 +282,9 @@ def make_sac(stacking, buffer_class, learning_starts, size=16, policy="MlpPolicy
         learning_starts=learning_starts,
         batch_size=16,
         replay_buffer_class=buffer_class,
-        policy_kwargs=dict(net_arch=[16]) if policy == "MlpPolicy" else dict(net_arch=[16], features_extractor_kwargs=dict(features_dim=16)),
+        policy_kwargs=dict(net_arch=[16])
+        if policy == "MlpPolicy"
+        else dict(net_arch=[16], features_extractor_kwargs=dict(features_dim=16)),
         seed=0,
         device="cpu",
     )
@@ -262,7 +293,10 @@ def make_sac(stacking, buffer_class, learning_starts, size=16, policy="MlpPolicy
 @pytest.mark.parametrize("stacking", ["reset", "zero", "VecFrameStack"])
 def test_same_samples_as_sb3_from_real_env(stacking):
     """SB3's own collection loop (terminal observations, timeouts, 2 envs) fills both buffers."""
-    ours, reference = make_sac(stacking, FrameStackReplayBuffer, 10**6), make_sac(stacking, ReplayBuffer, 10**6)
+    ours, reference = (
+        make_sac(stacking, FrameStackReplayBuffer, 10**6),
+        make_sac(stacking, ReplayBuffer, 10**6),
+    )
     assert ours.observation_space.shape == (9, 16, 16)
     ours.learn(200)
     reference.learn(200)
@@ -275,7 +309,10 @@ def test_sac_cnn_policy_trains_and_replay_buffer_round_trips(tmp_path):
     """CnnPolicy SAC with this buffer trains to the very same weights as with SB3's (same batches),
     and save_replay_buffer / load_replay_buffer restore sampling bit-exactly."""
     models = []
-    for buffer_class in (FrameStackReplayBuffer, ReplayBuffer):  # one after the other: SB3 seeds at construction
+    for buffer_class in (
+        FrameStackReplayBuffer,
+        ReplayBuffer,
+    ):  # one after the other: SB3 seeds at construction
         models.append(make_sac("VecFrameStack", buffer_class, 100, size=36, policy="CnnPolicy"))
         models[-1].learn(300)
     ours, reference = models
@@ -299,8 +336,13 @@ def test_sac_cnn_policy_trains_and_replay_buffer_round_trips(tmp_path):
     loaded.learn(20, reset_num_timesteps=False)  # and goes on collecting into the loaded buffer
 
 
-@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
-    not th.cuda.is_available(), reason="no CUDA device"))])
+@pytest.mark.parametrize(
+    "device",
+    [
+        "cpu",
+        pytest.param("cuda", marks=pytest.mark.skipif(not th.cuda.is_available(), reason="no CUDA device")),
+    ],
+)
 def test_samples_reach_the_device_with_the_stored_values(device):
     """On CUDA the copy goes through pinned memory without blocking; the values are the buffer's."""
     space = spaces.Box(0, 255, (6, 8, 8), np.uint8)

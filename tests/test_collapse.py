@@ -1,4 +1,5 @@
 """Collapse diagnostics (effective rank, mean pairwise cosine, per-dimension std) on hand-made batches."""
+
 from __future__ import annotations
 
 import math
@@ -20,7 +21,9 @@ def test_effective_rank_of_a_line_an_isotropic_batch_and_a_point():
     direction = torch.tensor([0.6, 0.8, 0.0])
     line = torch.linspace(-1, 1, 16)[:, None] * direction + 5.0  # one direction, offset
     assert effective_rank(line) == pytest.approx(1.0, abs=1e-4)  # float32 input
-    assert effective_rank(torch.eye(4) - 0.25) == pytest.approx(3.0, rel=1e-6)  # centred simplex: 3 equal values
+    assert effective_rank(torch.eye(4) - 0.25) == pytest.approx(
+        3.0, rel=1e-6
+    )  # centred simplex: 3 equal values
     assert effective_rank(torch.ones(8, 5)) == 0.0
 
 

@@ -1,4 +1,5 @@
 """Distances of sb3_rap.nn.distances against values computed by hand."""
+
 import math
 
 import pytest
@@ -74,7 +75,9 @@ def test_gaussian_w2_hand_values():
 def test_w2_of_identical_gaussians_is_zero_with_finite_gradient():
     mu = torch.tensor([[1.0, 2.0]], requires_grad=True)
     sigma = torch.tensor([[0.5, 0.5]])
-    w = gaussian_w2(mu, sigma, mu.detach().clone(), sigma) + per_dim_gaussian_w2(mu, sigma, mu.detach().clone(), sigma)
+    w = gaussian_w2(mu, sigma, mu.detach().clone(), sigma) + per_dim_gaussian_w2(
+        mu, sigma, mu.detach().clone(), sigma
+    )
     assert w.item() == 0.0
     w.sum().backward()
     assert torch.isfinite(mu.grad).all()

@@ -1,4 +1,5 @@
 """Footage discovery, splitting, decoding cache, compositing, and their errors."""
+
 from __future__ import annotations
 
 import itertools
@@ -144,8 +145,9 @@ def test_one_frame_clip_cannot_be_split(tmp_path):
 
 
 def test_dmc_env_uses_a_user_folder(footage_dir):
-    env = DMCEnv("cartpole", "swingup", background="natural", video_dir=footage_dir, image_size=32,
-                 fast_render=True)
+    env = DMCEnv(
+        "cartpole", "swingup", background="natural", video_dir=footage_dir, image_size=32, fast_render=True
+    )
     names = {env.reset(seed=s)[1]["background"] for s in range(6)}
     assert names == {"davis/bear", "kinetics/driving_car_1"}
 

@@ -1,6 +1,7 @@
 """CARLA env. No CARLA server runs here, so the env's client-side code runs against a fake ``carla``
 module (the server side: world, actors, sensors); the real client is checked up to the network
 call; the test against a real server is marked ``carla`` and skips when none answers."""
+
 from __future__ import annotations
 
 import socket
@@ -133,14 +134,17 @@ class World:
         self.weather = weather
 
     def get_blueprint_library(self):
-        blueprints = [Blueprint("vehicle.tesla.model3", number_of_wheels=4),
-                      Blueprint("vehicle.audi.tt", number_of_wheels=4),
-                      Blueprint("vehicle.yamaha.yzf", number_of_wheels=2),
-                      Blueprint("sensor.camera.rgb", image_size_x=800, image_size_y=600, fov=90),
-                      Blueprint("sensor.other.collision")]
+        blueprints = [
+            Blueprint("vehicle.tesla.model3", number_of_wheels=4),
+            Blueprint("vehicle.audi.tt", number_of_wheels=4),
+            Blueprint("vehicle.yamaha.yzf", number_of_wheels=2),
+            Blueprint("sensor.camera.rgb", image_size_x=800, image_size_y=600, fov=90),
+            Blueprint("sensor.other.collision"),
+        ]
         return types.SimpleNamespace(
             find=lambda name: next(b for b in blueprints if b.id == name),
-            filter=lambda pattern: [b for b in blueprints if b.id.startswith(pattern.rstrip("*"))])
+            filter=lambda pattern: [b for b in blueprints if b.id.startswith(pattern.rstrip("*"))],
+        )
 
     def try_spawn_actor(self, blueprint, transform):
         taken = any(a.parent is None and a.transform.location.x == transform.location.x for a in self.alive)
@@ -160,8 +164,11 @@ class World:
                 yaw = int(actor.transform.rotation.yaw)
                 shade = (sum(map(ord, self.weather)) + 37 * self.frame + yaw) % 256
                 pixels = np.random.default_rng(shade).integers(0, 256, (height, width, 4), dtype=np.uint8)
-                actor.callback(types.SimpleNamespace(frame=self.frame, width=width, height=height,
-                                                     raw_data=pixels.tobytes()))
+                actor.callback(
+                    types.SimpleNamespace(
+                        frame=self.frame, width=width, height=height, raw_data=pixels.tobytes()
+                    )
+                )
             elif self.frame in self.collision_at:
                 impulse = self.collision_at[self.frame]
                 actor.callback(types.SimpleNamespace(frame=self.frame, normal_impulse=impulse))
@@ -184,15 +191,22 @@ class Client:
         raise AssertionError("the fake server already runs Town04")
 
     def get_trafficmanager(self, port):
-        return types.SimpleNamespace(set_synchronous_mode=lambda on: setattr(Client.world, "tm_sync", on),
-                                     get_port=lambda: port)
+        return types.SimpleNamespace(
+            set_synchronous_mode=lambda on: setattr(Client.world, "tm_sync", on), get_port=lambda: port
+        )
 
 
 def fake_carla_module(world):
     Client.world = world
     weather = types.SimpleNamespace(**{name: name for name in WEATHERS})
-    return types.SimpleNamespace(Client=Client, Location=Vector, Rotation=Rotation, Transform=Transform,
-                                 VehicleControl=VehicleControl, WeatherParameters=weather)
+    return types.SimpleNamespace(
+        Client=Client,
+        Location=Vector,
+        Rotation=Rotation,
+        Transform=Transform,
+        VehicleControl=VehicleControl,
+        WeatherParameters=weather,
+    )
 
 
 @pytest.fixture

@@ -1,4 +1,5 @@
 """DMC pixel envs: real dm_control rendering at small sizes with fast rendering."""
+
 from __future__ import annotations
 
 import os
@@ -45,8 +46,9 @@ def test_registered_dmc_env_passes_both_checkers(env_id):
 
 @pytest.mark.parametrize("background", BACKGROUNDS)
 def test_frames_are_real_and_reproducible_under_a_seed(background):
-    env_a, env_b = (gym.make(f"DMC-cheetah-run-{background}-v0", render_mode="rgb_array", **SMALL)
-                    for _ in range(2))
+    env_a, env_b = (
+        gym.make(f"DMC-cheetah-run-{background}-v0", render_mode="rgb_array", **SMALL) for _ in range(2)
+    )
     obs_a, rew_a, info_a = rollout(env_a, seed=7, steps=5)
     obs_b, rew_b, info_b = rollout(env_b, seed=7, steps=5)
     for a, b in zip(obs_a, obs_b):
@@ -154,8 +156,13 @@ def test_bad_arguments_are_clear_errors():
 
 def test_missing_gl_backend_is_a_clear_error():
     code = "import sb3_rap.envs.dmc as d; d.DMCEnv('cartpole', 'swingup')"
-    result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
-                            timeout=120,
-                            env={**os.environ, "MUJOCO_GL": "no-such-backend"})
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "MUJOCO_GL": "no-such-backend"},
+    )
     assert result.returncode != 0
     assert "GLBackendError" in result.stderr and "MUJOCO_GL=egl" in result.stderr

@@ -1,4 +1,5 @@
 """The 2D highway from pixels: real highway-env, real headless pygame rendering."""
+
 from __future__ import annotations
 
 import os
@@ -60,7 +61,12 @@ def test_reward_is_distance_driven_minus_a_collision_penalty():
 
 def test_dummy_sdl_driver_gives_a_clear_error_not_black_frames():
     code = "import gymnasium as gym, sb3_rap.envs; gym.make('Highway-pixels-v0').reset(seed=0)"
-    result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
-                            timeout=120,
-                            env={**os.environ, "SDL_VIDEODRIVER": "dummy"})
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
+    )
     assert result.returncode != 0 and "all-black frame" in result.stderr

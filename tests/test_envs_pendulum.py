@@ -1,4 +1,5 @@
 """The pixel Pendulum: Gymnasium's physics and reward, drawn with numpy over the distracting backgrounds."""
+
 from __future__ import annotations
 
 import gymnasium as gym

@@ -1,4 +1,5 @@
 """The env conventions as code: PixelEnv (the base of every env family) and FrameStacker."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,8 +33,16 @@ def test_episode_steps_and_fps_by_hand():
 
 class _Env(PixelEnv):
     def __init__(self, split: str) -> None:
-        self._set_up(split=split, render_mode="rgb_array", frame_stack=2, frame_shape=(4, 5), action_shape=(3,),
-                     action_repeat=2, max_episode_steps=10, render_fps=7)
+        self._set_up(
+            split=split,
+            render_mode="rgb_array",
+            frame_stack=2,
+            frame_shape=(4, 5),
+            action_shape=(3,),
+            action_repeat=2,
+            max_episode_steps=10,
+            render_fps=7,
+        )
 
 
 def test_set_up_and_reseed():

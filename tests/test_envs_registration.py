@@ -1,4 +1,5 @@
 """The registered ids (docs/ARCHITECTURE.md) and their entry points."""
+
 from __future__ import annotations
 
 import importlib
@@ -10,10 +11,20 @@ import sb3_rap.envs
 from sb3_rap.envs.registration import register_envs
 
 EXPECTED = (
-    [f"DMC-{task}-{bg}-v0" for task in ("cartpole-swingup", "cheetah-run", "finger-spin", "walker-walk")
-     for bg in ("none", "natural", "noise", "color")]
-    + ["DMC-v0", "Robosuite-Door-v0", "Robosuite-Door-distracted-v0", "Robosuite-TwoArmPegInHole-v0",
-       "Robosuite-TwoArmPegInHole-distracted-v0", "Highway-pixels-v0", "CARLA-Town04-v0"]
+    [
+        f"DMC-{task}-{bg}-v0"
+        for task in ("cartpole-swingup", "cheetah-run", "finger-spin", "walker-walk")
+        for bg in ("none", "natural", "noise", "color")
+    ]
+    + [
+        "DMC-v0",
+        "Robosuite-Door-v0",
+        "Robosuite-Door-distracted-v0",
+        "Robosuite-TwoArmPegInHole-v0",
+        "Robosuite-TwoArmPegInHole-distracted-v0",
+        "Highway-pixels-v0",
+        "CARLA-Town04-v0",
+    ]
     + [f"PixelPendulum-{bg}-v0" for bg in ("none", "natural", "noise", "color")]
 )
 

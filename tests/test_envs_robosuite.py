@@ -1,4 +1,5 @@
 """Robosuite pixel envs: real robosuite, small images. Slow (a robosuite env takes seconds to build)."""
+
 from __future__ import annotations
 
 

@@ -101,7 +101,10 @@ def test_overrides_and_sweeps_are_checked_and_labelled(tmp_path):
         "train_freq": [1, "episode"],
     }
     # YAML 1.1 reads 1e-5 as a string; as an option value it is the number
-    assert parse_assignments(["angle_weight=1e-5", "preset=paper"]) == {"angle_weight": 1e-5, "preset": "paper"}
+    assert parse_assignments(["angle_weight=1e-5", "preset=paper"]) == {
+        "angle_weight": 1e-5,
+        "preset": "paper",
+    }
     with pytest.raises(
         ConfigError, match=r"--set/--sweep/--timesteps \(pixelsac, .*\): unknown key 'rap_coef' for PixelSAC"
     ):

@@ -1,4 +1,5 @@
 """Weight initialisation (the released code's, RAP_SPEC.md 3b) and its use by every MetricSAC."""
+
 from __future__ import annotations
 
 import pytest

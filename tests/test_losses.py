@@ -1,4 +1,5 @@
 """Losses of sb3_rap.nn.losses and the RAP objective against values computed by hand."""
+
 import math
 
 import pytest
@@ -94,14 +95,18 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     if not options.get("learned_dynamics", True):
         d_next = torch.stack([rap_distance(batch.z_next[i], batch.z_next[perm[i]], k) for i in range(4)])
     elif options.get("next_state_distance") == "w2":
-        d_next = torch.stack([per_dim_gaussian_w2(mu_n[i], s_n[i], mu_n[perm[i]], s_n[perm[i]]) for i in range(4)])
+        d_next = torch.stack(
+            [per_dim_gaussian_w2(mu_n[i], s_n[i], mu_n[perm[i]], s_n[perm[i]]) for i in range(4)]
+        )
     else:
         d_next = torch.stack([rap_distance(mu_n[i], mu_n[perm[i]], k) for i in range(4)])
     d = torch.stack([rap_distance(batch.z[i], batch.z[perm[i]], k) for i in range(4)])
     lhs = (d - 0.9 * d_next) ** 2
     target = (r - r[perm]) ** 2 - s**2 - s[perm] ** 2
     err = lhs - target
-    expected_rap = (torch.where(err.abs() < 1, 0.5 * err**2, err.abs() - 0.5) if options.get("huber") else err**2).mean()
+    expected_rap = (
+        torch.where(err.abs() < 1, 0.5 * err**2, err.abs() - 0.5) if options.get("huber") else err**2
+    ).mean()
     expected_reward = (0.5 * ((batch.rewards - mu_r) / s_r) ** 2 + torch.log(s_r)).mean()
     expected_dyn = (0.5 * ((batch.z_next - mu_p) / s_p) ** 2 + torch.log(s_p)).mean()
 
@@ -133,13 +138,17 @@ def test_rap_objective_rejects_unknown_next_state_distance():
 def test_next_state_term_is_a_target_without_gradient(next_state_encoder):
     """With only the RAP term, the dynamics head (inside the target) gets no gradient, and the
     embedding only through d(z_i, z_j); the target variant reads phi_bar(s) and asks for it."""
-    objective = RAPObjective(3, 2, hidden=8, dynamics_coef=0.0, reward_coef=0.0, next_state_encoder=next_state_encoder)
+    objective = RAPObjective(
+        3, 2, hidden=8, dynamics_coef=0.0, reward_coef=0.0, next_state_encoder=next_state_encoder
+    )
     assert objective.needs_target_embedding == (next_state_encoder == "target")
     assert not objective.distance_to_target
     batch = _objective_batch()
     total, _ = objective(batch)
     total.backward()
-    assert all(p.grad is None or torch.count_nonzero(p.grad) == 0 for p in objective.dynamics_head.parameters())
+    assert all(
+        p.grad is None or torch.count_nonzero(p.grad) == 0 for p in objective.dynamics_head.parameters()
+    )
     assert torch.count_nonzero(batch.z.grad) > 0
 
 
@@ -161,8 +170,15 @@ def test_residual_dynamics_keeps_the_first_rap_targets_small():
     torch.manual_seed(0)
     n = 100
     z = torch.randn(64, n)
-    batch = MetricBatch(z=z, z_next=z + 0.01 * torch.randn(64, n), z_target=z, actions=torch.zeros(64, 2),
-                        rewards=torch.rand(64, 1), dones=torch.zeros(64, 1), gamma=0.99)
+    batch = MetricBatch(
+        z=z,
+        z_next=z + 0.01 * torch.randn(64, n),
+        z_target=z,
+        actions=torch.zeros(64, 2),
+        rewards=torch.rand(64, 1),
+        dones=torch.zeros(64, 1),
+        gamma=0.99,
+    )
     losses = {}
     for residual in (False, True):
         torch.manual_seed(1)
@@ -175,8 +191,15 @@ def test_residual_dynamics_keeps_the_first_rap_targets_small():
 def _terminal_batch(dones):
     """Three transitions with next embeddings (1, 0), (0, 2), (3, 4); pairs (0, 1), (1, 2), (2, 0)."""
     z_next = torch.tensor([[1.0, 0.0], [0.0, 2.0], [3.0, 4.0]])
-    return MetricBatch(z=torch.zeros(3, 2), z_next=z_next, z_target=z_next.clone(), actions=torch.zeros(3, 1),
-                       rewards=torch.zeros(3, 1), dones=torch.tensor(dones).view(3, 1), gamma=0.9)
+    return MetricBatch(
+        z=torch.zeros(3, 2),
+        z_next=z_next,
+        z_target=z_next.clone(),
+        actions=torch.zeros(3, 1),
+        rewards=torch.zeros(3, 1),
+        dones=torch.tensor(dones).view(3, 1),
+        gamma=0.9,
+    )
 
 
 def test_terminated_next_states_are_the_absorbing_state_at_the_origin():
@@ -188,7 +211,9 @@ def test_terminated_next_states_are_the_absorbing_state_at_the_origin():
     # none terminates: Def. 5.4, e.g. (0, 1): 1 + 4 + 10 * pi / 2
     d = objective._next_state_distance(_terminal_batch([0.0, 0.0, 0.0]), j, None, None)
     torch.testing.assert_close(d[0], torch.tensor(5.0 + 10.0 * math.pi / 2))
-    torch.testing.assert_close(d, rap_distance(_terminal_batch([0.0] * 3).z_next, _terminal_batch([0.0] * 3).z_next[j], 10.0))
+    torch.testing.assert_close(
+        d, rap_distance(_terminal_batch([0.0] * 3).z_next, _terminal_batch([0.0] * 3).z_next[j], 10.0)
+    )
 
 
 @pytest.mark.parametrize("next_state_distance", ["rap", "w2"])
@@ -203,7 +228,9 @@ def test_terminated_predictions_are_the_absorbing_state_too(next_state_distance)
     else:
         expected_0 = (mu[1] ** 2).sum()
     torch.testing.assert_close(d[0], expected_0)
-    torch.testing.assert_close(d[1], objective._next_state_distance(_terminal_batch([0.0] * 3), j, None, None)[1])
+    torch.testing.assert_close(
+        d[1], objective._next_state_distance(_terminal_batch([0.0] * 3), j, None, None)[1]
+    )
 
 
 def test_terminations_can_be_ignored():

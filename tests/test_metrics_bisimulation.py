@@ -1,4 +1,5 @@
 """pi-bisimulation (Theorem 3.1, Eq. 1): W1, hand-computed fixed points, bisimilar states, Theorem 3.2."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings

@@ -1,4 +1,5 @@
 """Learned embedding distances against the exact metric."""
+
 from functools import partial
 
 import numpy as np
@@ -41,8 +42,14 @@ def test_compare_to_exact_on_a_perfect_and_a_shrunk_distance():
 
 def test_compare_to_exact_reads_a_rapsac_encoder():
     model = RAPSAC(
-        "MlpPolicy", "Pendulum-v1", buffer_size=10, learning_starts=0, head_hidden=8, angle_weight=0.3,
-        policy_kwargs=dict(net_arch=[8], features_extractor_kwargs=dict(features_dim=4, hidden=(8,))), seed=0,
+        "MlpPolicy",
+        "Pendulum-v1",
+        buffer_size=10,
+        learning_starts=0,
+        head_hidden=8,
+        angle_weight=0.3,
+        policy_kwargs=dict(net_arch=[8], features_extractor_kwargs=dict(features_dim=4, hidden=(8,))),
+        seed=0,
     )
     mdp = chain_world(n_states=5)
     obs = np.random.default_rng(0).normal(size=(5, 3)).astype(np.float32)

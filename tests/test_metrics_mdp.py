@@ -1,4 +1,5 @@
 """FiniteMDP: validation, V^pi, reward variance, sampling."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings

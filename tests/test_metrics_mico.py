@@ -1,4 +1,5 @@
 """MICo (Theorem 3.3, Eq. 3), shift-MICo (Def. 4.1), Theorem 4.3, Lemma 4.4 and Eq. 11."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings

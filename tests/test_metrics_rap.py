@@ -1,4 +1,5 @@
 """RAP (Definition 5.1, Eq. 9): Theorems 5.2 and 5.3, hand-computed fixed points, what is supported."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings

@@ -1,4 +1,5 @@
 """The fixed-point iteration: stopping rule, reports, failure."""
+
 import numpy as np
 import pytest
 

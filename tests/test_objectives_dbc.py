@@ -1,4 +1,5 @@
 """DBC losses (Zhang et al. 2021, Eq. 4, dynamics NLL, reward decoder) against values computed by hand."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """MICo loss (RAP paper Eq. 7) against values computed by hand on a batch of two."""
+
 from __future__ import annotations
 
 import math
@@ -67,4 +68,3 @@ def test_mico_uses_target_embedding():
     _, moved = MICoObjective(beta=BETA)(batch)
     _, logs = MICoObjective(beta=BETA)(_batch(_z()))
     assert moved["embedding_distance"].item() != pytest.approx(logs["embedding_distance"].item())
-

@@ -1,4 +1,5 @@
 """RAP's peers share one MetricSAC: structure, options, save/load, logs and input checks."""
+
 from __future__ import annotations
 
 import inspect
@@ -16,7 +17,11 @@ from sb3_rap.objectives.dbc import DBCObjective
 from sb3_rap.objectives.mico import MICoObjective
 
 from peers_helpers import (
-    ALGOS, PEERS, make_pendulum, make_pixel_cartpole, tiny_kwargs,
+    ALGOS,
+    PEERS,
+    make_pendulum,
+    make_pixel_cartpole,
+    tiny_kwargs,
 )
 
 # The only methods a peer may define: its objective factory, its augmentation, its constructor.
@@ -26,7 +31,11 @@ ALLOWED_METHODS = {"__init__", "_make_objective", "_augment"}
 OPTIONS = {
     MICoSAC: dict(mico_weight=0.3, beta=0.2),
     DBCSAC: dict(
-        bisim_coef=0.4, dynamics_coef=0.1, reward_coef=0.2, dynamics_sigma_bounds=(1e-3, 5.0), head_hidden=24,
+        bisim_coef=0.4,
+        dynamics_coef=0.1,
+        reward_coef=0.2,
+        dynamics_sigma_bounds=(1e-3, 5.0),
+        head_hidden=24,
         per_dimension=False,
     ),
     DrQSAC: dict(image_pad=2, n_augmentations=3),

@@ -1,4 +1,5 @@
 """DrQ's random shift (sb3_rap.nn.augment) by hand, and its wiring into DrQSAC."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """Every algorithm of the comparison trains a few hundred steps on a real pixel dm_control task and
 on a state-based task: its losses stay finite and every network it trains moves."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +8,10 @@ import pytest
 import torch
 
 from peers_helpers import (
-    ALGOS, make_pendulum, make_pixel_cartpole, tiny_kwargs,
+    ALGOS,
+    make_pendulum,
+    make_pixel_cartpole,
+    tiny_kwargs,
 )
 
 

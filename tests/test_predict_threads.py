@@ -1,4 +1,5 @@
 """A single observation is acted on with one CPU thread; batches and the thread count are left as they are."""
+
 import numpy as np
 import torch
 
@@ -8,7 +9,9 @@ from sb3_rap import RAPSAC
 
 
 def test_single_observation_predicts_on_one_thread_with_the_same_action():
-    model = RAPSAC("CnnPolicy", TinyImageEnv(), buffer_size=100, policy_kwargs=TINY_CNN_KWARGS, seed=0, device="cpu")
+    model = RAPSAC(
+        "CnnPolicy", TinyImageEnv(), buffer_size=100, policy_kwargs=TINY_CNN_KWARGS, seed=0, device="cpu"
+    )
     seen = []
     model.policy.actor.register_forward_pre_hook(lambda module, inputs: seen.append(torch.get_num_threads()))
     obs = np.stack([model.observation_space.sample() for _ in range(3)])

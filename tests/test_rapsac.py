@@ -1,4 +1,5 @@
 """RAPSAC structure, SB3 behaviour (save/load, logging, callbacks) and bad input."""
+
 from collections import defaultdict
 import math
 
@@ -17,7 +18,12 @@ from sb3_rap.objectives.rap import RAPObjective
 
 def tiny_rapsac(env=None, **kwargs):
     params = dict(
-        buffer_size=500, learning_starts=32, batch_size=16, policy_kwargs=TINY_CNN_KWARGS, seed=0, device="cpu"
+        buffer_size=500,
+        learning_starts=32,
+        batch_size=16,
+        policy_kwargs=TINY_CNN_KWARGS,
+        seed=0,
+        device="cpu",
     )
     params.update(kwargs)
     return RAPSAC("CnnPolicy", env or TinyImageEnv(), **params)
@@ -105,9 +111,14 @@ def test_target_encoder_moves_by_tau_phi():
     q_target_before = [p.detach().clone() for p in model._q_head_parameters(policy.critic_target)]
     model._n_updates = 0  # a step on which targets update
     model.train(gradient_steps=1, batch_size=16)
-    for old, online, new in zip(target_before, policy.encoder.parameters(), policy.encoder_target.parameters()):
+    for old, online, new in zip(
+        target_before, policy.encoder.parameters(), policy.encoder_target.parameters()
+    ):
         torch.testing.assert_close(new, 0.75 * old + 0.25 * online)
-    q_online, q_target = model._q_head_parameters(policy.critic), model._q_head_parameters(policy.critic_target)
+    q_online, q_target = (
+        model._q_head_parameters(policy.critic),
+        model._q_head_parameters(policy.critic_target),
+    )
     assert len(q_online) == len(q_target_before) > 0
     for old, online, new in zip(q_target_before, q_online, q_target):
         torch.testing.assert_close(new, 0.5 * old + 0.5 * online)
@@ -160,9 +171,18 @@ def test_train_logs_all_losses_to_sb3_logger(tmp_path):
     import pandas as pd
 
     progress = pd.read_csv(tmp_path / "progress.csv")
-    for key in ("train/rap_loss", "train/reward_loss", "train/dynamics_loss", "train/critic_loss",
-                "train/actor_loss", "train/ent_coef", "train/ent_coef_loss"):
-        assert key in progress and np.isfinite(progress[key].dropna()).all() and progress[key].notna().any(), key
+    for key in (
+        "train/rap_loss",
+        "train/reward_loss",
+        "train/dynamics_loss",
+        "train/critic_loss",
+        "train/actor_loss",
+        "train/ent_coef",
+        "train/ent_coef_loss",
+    ):
+        assert (
+            key in progress and np.isfinite(progress[key].dropna()).all() and progress[key].notna().any()
+        ), key
     assert list(tmp_path.glob("events.out.tfevents*")), "tensorboard events written"
 
 
@@ -183,7 +203,9 @@ def test_save_load_round_trip_is_exact(tmp_path):
     assert all(torch.equal(a[k], b[k]) for k in a)
     opt_a, opt_b = model.objective_optimizer.state_dict(), loaded.objective_optimizer.state_dict()
     assert opt_a["state"].keys() == opt_b["state"].keys()
-    assert all(torch.equal(opt_a["state"][k]["exp_avg"], opt_b["state"][k]["exp_avg"]) for k in opt_a["state"])
+    assert all(
+        torch.equal(opt_a["state"][k]["exp_avg"], opt_b["state"][k]["exp_avg"]) for k in opt_a["state"]
+    )
     assert torch.equal(model.log_ent_coef, loaded.log_ent_coef)
     assert loaded.ent_coef_optimizer.param_groups[0]["lr"] == 1e-4
     assert (loaded.encoder_tau, loaded.actor_update_interval, loaded.angle_weight) == (0.05, 2, 10.0)
@@ -197,7 +219,11 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
     model.save(tmp_path / "m.zip")
     loaded = RAPSAC.load(tmp_path / "m.zip", device="cpu")
     assert (loaded.angle_weight, loaded.next_state_distance, loaded.rap_huber) == (1e-6, "w2", True)
-    assert (loaded.critic_loss, loaded.max_grad_norm, tuple(loaded.reward_sigma_bounds)) == ("huber", 40.0, (1e-4, 1.0))
+    assert (loaded.critic_loss, loaded.max_grad_norm, tuple(loaded.reward_sigma_bounds)) == (
+        "huber",
+        40.0,
+        (1e-4, 1.0),
+    )
     assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
 
 
@@ -210,7 +236,9 @@ def test_presets_choose_the_next_state_encoder(preset, next_state_encoder, resid
     assert (model.next_state_encoder, model.residual_dynamics) == (next_state_encoder, residual)
     assert model.objective.needs_target_embedding == (next_state_encoder == "target")
     assert model.objective.dynamics_head.residual is residual
-    assert tiny_rapsac(preset=preset, next_state_encoder="online", residual_dynamics=True).objective.dynamics_head.residual
+    assert tiny_rapsac(
+        preset=preset, next_state_encoder="online", residual_dynamics=True
+    ).objective.dynamics_head.residual
 
 
 def test_official_preset_values_and_override():
@@ -223,7 +251,9 @@ def test_official_preset_values_and_override():
 
 def test_callbacks_progress_bar_and_evaluate_policy(tmp_path):
     model = tiny_rapsac()
-    eval_cb = EvalCallback(TinyImageEnv(), eval_freq=30, n_eval_episodes=2, best_model_save_path=str(tmp_path))
+    eval_cb = EvalCallback(
+        TinyImageEnv(), eval_freq=30, n_eval_episodes=2, best_model_save_path=str(tmp_path)
+    )
     ckpt_cb = CheckpointCallback(save_freq=50, save_path=str(tmp_path / "ckpt"))
     model.learn(60, callback=[eval_cb, ckpt_cb], progress_bar=True)
     assert (tmp_path / "best_model.zip").exists() and list((tmp_path / "ckpt").glob("*.zip"))
@@ -257,7 +287,11 @@ def test_mlp_policy_rejects_images():
 
 def test_too_small_image_is_rejected():
     with pytest.raises(ValueError, match="too small for the encoder"):
-        RAPSAC("CnnPolicy", TinyImageEnv(size=8), policy_kwargs=dict(features_extractor_kwargs=dict(strides=(2, 2, 2, 2))))
+        RAPSAC(
+            "CnnPolicy",
+            TinyImageEnv(size=8),
+            policy_kwargs=dict(features_extractor_kwargs=dict(strides=(2, 2, 2, 2))),
+        )
 
 
 def test_nan_reward_in_batch_is_rejected():
@@ -268,7 +302,9 @@ def test_nan_reward_in_batch_is_rejected():
 
 
 def test_mlp_policy_runs_on_vector_observations():
-    model = RAPSAC("MlpPolicy", "Pendulum-v1", learning_starts=20, batch_size=16, policy_kwargs=dict(net_arch=[16]))
+    model = RAPSAC(
+        "MlpPolicy", "Pendulum-v1", learning_starts=20, batch_size=16, policy_kwargs=dict(net_arch=[16])
+    )
     model.learn(60)
     assert math.isfinite(model.logger.name_to_value["train/rap_loss"])
 
@@ -290,14 +326,25 @@ def _losses_of_one_step(model, seed=0):
     np.random.seed(seed)
     torch.manual_seed(seed)
     model.train(gradient_steps=1, batch_size=32)
-    return {k: model.logger.name_to_value[f"train/{k}"] for k in ("critic_loss", "rap_loss", "reward_loss", "actor_loss")}
+    return {
+        k: model.logger.name_to_value[f"train/{k}"]
+        for k in ("critic_loss", "rap_loss", "reward_loss", "actor_loss")
+    }
 
 
-@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
-    not torch.cuda.is_available(), reason="no CUDA device"))])
+@pytest.mark.parametrize(
+    "device",
+    [
+        "cpu",
+        pytest.param(
+            "cuda", marks=pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device")
+        ),
+    ],
+)
 def test_bf16_losses_are_finite_and_close_to_fp32_on_the_same_batch(tmp_path, device):
-    model = tiny_rapsac(env=TinyImageEnv(size=32), policy_kwargs=dict(net_arch=[64, 64]), batch_size=32,
-                        device=device)
+    model = tiny_rapsac(
+        env=TinyImageEnv(size=32), policy_kwargs=dict(net_arch=[64, 64]), batch_size=32, device=device
+    )
     model.learn(100)
     model.save(tmp_path / "m.zip")
     model.save_replay_buffer(tmp_path / "buffer.pkl")

@@ -1,4 +1,5 @@
 """One registration makes an algorithm known to the command line, the configs, rl_zoo3 and the reports."""
+
 from __future__ import annotations
 
 from typing import Any, ClassVar
@@ -68,12 +69,31 @@ def test_a_registered_objective_reaches_the_cli_the_zoo_and_the_report(toy, tmp_
     assert "1 sections ok" in capsys.readouterr().out
     out = tmp_path / "results"
     tiny = [
-        "batch_size=16", "buffer_size=1000", "learning_starts=50",
+        "batch_size=16",
+        "buffer_size=1000",
+        "learning_starts=50",
         "env_kwargs={image_size: 32, fast_render: true}",
         "policy_kwargs={net_arch: [32, 32], features_extractor_kwargs: {features_dim: 16, channels: 8}}",
     ]
-    main(["run", "--methods", "toysac,pixelsac", "--tasks", TASK, "--out", str(out), "--eval-freq", "100",
-          "--eval-episodes", "1", "--timesteps", "100", "--no-progress-bar", *(f"--set={s}" for s in tiny)])
+    main(
+        [
+            "run",
+            "--methods",
+            "toysac,pixelsac",
+            "--tasks",
+            TASK,
+            "--out",
+            str(out),
+            "--eval-freq",
+            "100",
+            "--eval-episodes",
+            "1",
+            "--timesteps",
+            "100",
+            "--no-progress-bar",
+            *(f"--set={s}" for s in tiny),
+        ]
+    )
     main(["report", str(out), "--reps", "10"])
     table = (out / "report" / "table.md").read_text()
     assert table.index("| SAC") < table.index("| Toy")  # after the package's own, in registration order

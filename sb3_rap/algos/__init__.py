@@ -8,7 +8,16 @@ from sb3_rap.algos.rapsac import RAPSAC
 from sb3_rap.algos.registry import ALGORITHMS, Algorithm, register
 
 __all__ = [
-    "MetricSAC", "MetricSACPolicy", "MetricCnnPolicy", "MetricMlpPolicy",
-    "RAPSAC", "MICoSAC", "DBCSAC", "DrQSAC", "PixelSAC",
-    "ALGORITHMS", "Algorithm", "register",
+    "MetricSAC",
+    "MetricSACPolicy",
+    "MetricCnnPolicy",
+    "MetricMlpPolicy",
+    "RAPSAC",
+    "MICoSAC",
+    "DBCSAC",
+    "DrQSAC",
+    "PixelSAC",
+    "ALGORITHMS",
+    "Algorithm",
+    "register",
 ]

@@ -1,4 +1,5 @@
 """DBCSAC: SAC with the DBC bisimulation loss (Zhang et al. 2021), a peer of RAP in the paper (Sec. 4.2)."""
+
 from __future__ import annotations
 
 from typing import Any, ClassVar

@@ -1,4 +1,5 @@
 """DrQSAC: SAC with DrQ's image augmentation (Yarats et al. 2021), a peer of RAP in the paper (Sec. 6)."""
+
 from __future__ import annotations
 
 from typing import Any, ClassVar

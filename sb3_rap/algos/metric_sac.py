@@ -3,6 +3,7 @@
 RAPSAC, MICoSAC, DBCSAC, DrQSAC and PixelSAC are this class with a different ``_make_objective``
 (or augmentation); the update lives here only.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -295,7 +296,9 @@ class MetricSAC(SAC):
 
     def _gradient_step(self, data: Any, logs: dict[str, list[th.Tensor]]) -> None:
         step = self._n_updates
-        ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+        ent_coef = (
+            th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+        )
         with self._autocast():
             z, critic_loss, aux_loss = self._losses(data, ent_coef, logs)
         self._critic_and_objective_step(critic_loss, aux_loss)
@@ -305,8 +308,12 @@ class MetricSAC(SAC):
         logs["ent_coef"].append(ent_coef.detach().reshape(()))
 
         if step % self.target_update_interval == 0:
-            polyak_update(self._q_head_parameters(self.critic), self._q_head_parameters(self.critic_target), self.tau)
-            polyak_update(self.policy.encoder.parameters(), self.policy.encoder_target.parameters(), self.encoder_tau)
+            polyak_update(
+                self._q_head_parameters(self.critic), self._q_head_parameters(self.critic_target), self.tau
+            )
+            polyak_update(
+                self.policy.encoder.parameters(), self.policy.encoder_target.parameters(), self.encoder_tau
+            )
 
     def _losses(
         self, data: Any, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
@@ -327,7 +334,9 @@ class MetricSAC(SAC):
             z_next_all = z_target_all[: next_obs.shape[0]]
             # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
             next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)
-            next_q = self.policy.min_q(self.critic_target, z_next_all, next_actions) - ent_coef * next_log_prob
+            next_q = (
+                self.policy.min_q(self.critic_target, z_next_all, next_actions) - ent_coef * next_log_prob
+            )
             target_q = data.rewards + (1 - data.dones) * discounts * next_q.view(m, -1, 1).mean(0)
 
         loss_fn = F.smooth_l1_loss if self.critic_loss == "huber" else F.mse_loss
@@ -388,7 +397,9 @@ class MetricSAC(SAC):
         _check_finite_rewards(np.asarray(reward), self.num_timesteps)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
 
-    def _actor_and_alpha_step(self, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
+    def _actor_and_alpha_step(
+        self, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
+    ) -> None:
         with self._autocast():
             actions_pi, log_prob = self.actor.action_log_prob_from_features(z)
             actor_loss = (ent_coef * log_prob - self.policy.min_q(self.critic, z, actions_pi)).mean()

@@ -1,4 +1,5 @@
 """MICoSAC: SAC with the MICo loss (Castro et al. 2021), a peer of RAP in the paper (Sec. 4.1, Eq. 7)."""
+
 from __future__ import annotations
 
 from typing import Any, ClassVar

@@ -1,4 +1,5 @@
 """PixelSAC: the paper's pixel SAC baseline ("SAC", Sec. 6) with no auxiliary loss."""
+
 from __future__ import annotations
 
 from typing import Any

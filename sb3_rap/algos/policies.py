@@ -6,6 +6,7 @@ critic has its own target encoder phi_bar, soft-updated with its own rate (tau_p
 SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
 extractor), so the wiring is owned here.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -41,7 +42,9 @@ class BoundedActor(Actor):
     and that can act from precomputed features (``*_from_features``) so training reuses one
     encoder pass."""
 
-    def __init__(self, *args: Any, log_std_bounds: tuple[float, float] = LOG_STD_BOUNDS, **kwargs: Any) -> None:
+    def __init__(
+        self, *args: Any, log_std_bounds: tuple[float, float] = LOG_STD_BOUNDS, **kwargs: Any
+    ) -> None:
         super().__init__(*args, **kwargs)
         if kwargs.get("use_sde", False):
             raise ValueError("gSDE (use_sde=True) is not supported by the metric SAC policies")
@@ -140,12 +143,16 @@ class MetricSACPolicy(SACPolicy):
         self.encoder_target.requires_grad_(False)
 
         self.actor = self.make_actor(features_extractor=self.encoder)
-        actor_heads = [p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")]
+        actor_heads = [
+            p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")
+        ]
         self.actor.optimizer = self.optimizer_class(actor_heads, lr=lr_schedule(1), **self.optimizer_kwargs)
 
         self.critic = self.make_critic(features_extractor=self.encoder)
         # Q-heads and the encoder: the critic loss (and the auxiliary loss) train both
-        self.critic.optimizer = self.optimizer_class(self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
 
         self.critic_target = self.make_critic(features_extractor=self.encoder_target)
         self.critic_target.load_state_dict(self.critic.state_dict())
@@ -188,7 +195,11 @@ class MetricSACPolicy(SACPolicy):
         """SAC's action. One observation on the CPU (acting, evaluation) is computed on one thread: at
         batch 1 the encoder's work is too small to share, and a second thread costs more than it
         brings, by far when the cores are busy (docs/benchmarks.md, whole training runs)."""
-        if not isinstance(observation, th.Tensor) or observation.device.type != "cpu" or observation.shape[0] != 1:
+        if (
+            not isinstance(observation, th.Tensor)
+            or observation.device.type != "cpu"
+            or observation.shape[0] != 1
+        ):
             return super()._predict(observation, deterministic)
         with _one_thread():
             return super()._predict(observation, deterministic)
@@ -201,5 +212,7 @@ class MetricCnnPolicy(MetricSACPolicy):
 class MetricMlpPolicy(MetricSACPolicy):
     """Metric SAC policy for vector observations: an MLP encoder with the same embedding head."""
 
-    def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = VectorEncoder, **kwargs: Any):
+    def __init__(
+        self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = VectorEncoder, **kwargs: Any
+    ):
         super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)

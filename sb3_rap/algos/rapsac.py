@@ -1,4 +1,5 @@
 """RAPSAC: SAC with the RAP behavioural-metric loss (Chen & Pan, NeurIPS 2022)."""
+
 from __future__ import annotations
 
 from typing import Any, ClassVar
@@ -19,18 +20,28 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call, keyword_de
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
 _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaults
-    angle_weight=RAP_DEFAULTS["angle_weight"], next_state_distance=RAP_DEFAULTS["next_state_distance"],
-    rap_huber=RAP_DEFAULTS["huber"], reward_coef=RAP_DEFAULTS["reward_coef"],
-    reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"], critic_loss=SAC_DEFAULTS["critic_loss"],
-    max_grad_norm=SAC_DEFAULTS["max_grad_norm"], next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
+    angle_weight=RAP_DEFAULTS["angle_weight"],
+    next_state_distance=RAP_DEFAULTS["next_state_distance"],
+    rap_huber=RAP_DEFAULTS["huber"],
+    reward_coef=RAP_DEFAULTS["reward_coef"],
+    reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"],
+    critic_loss=SAC_DEFAULTS["critic_loss"],
+    max_grad_norm=SAC_DEFAULTS["max_grad_norm"],
+    next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
 )
 PRESETS: dict[str, dict[str, Any]] = {
     "default": _DEFAULT_PRESET,
     "paper": {**_DEFAULT_PRESET, "angle_weight": 1e-5, "next_state_encoder": "online"},
     "official": {
-        **_DEFAULT_PRESET, "angle_weight": 1e-6, "next_state_distance": "w2", "rap_huber": True,
-        "reward_coef": 0.5, "reward_sigma_bounds": (1e-4, 1.0), "critic_loss": "huber", "max_grad_norm": 40.0,
+        **_DEFAULT_PRESET,
+        "angle_weight": 1e-6,
+        "next_state_distance": "w2",
+        "rap_huber": True,
+        "reward_coef": 0.5,
+        "reward_sigma_bounds": (1e-4, 1.0),
+        "critic_loss": "huber",
+        "max_grad_norm": 40.0,
         "next_state_encoder": "online",
     },
 }
@@ -116,15 +127,24 @@ class RAPSAC(MetricSAC):
     ) -> None:
         check_call(RAPSAC, self, locals())
         given = dict(
-            angle_weight=angle_weight, next_state_distance=next_state_distance, rap_huber=rap_huber,
-            reward_coef=reward_coef, reward_sigma_bounds=reward_sigma_bounds,
-            critic_loss=critic_loss, max_grad_norm=max_grad_norm, residual_dynamics=residual_dynamics,
+            angle_weight=angle_weight,
+            next_state_distance=next_state_distance,
+            rap_huber=rap_huber,
+            reward_coef=reward_coef,
+            reward_sigma_bounds=reward_sigma_bounds,
+            critic_loss=critic_loss,
+            max_grad_norm=max_grad_norm,
+            residual_dynamics=residual_dynamics,
             next_state_encoder=next_state_encoder,
         )
         resolved = {k: PRESETS[preset][k] if v is None else v for k, v in given.items()}
         super().__init__(
-            policy, env, critic_loss=resolved.pop("critic_loss"), max_grad_norm=resolved.pop("max_grad_norm"),
-            _init_setup_model=False, **kwargs,
+            policy,
+            env,
+            critic_loss=resolved.pop("critic_loss"),
+            max_grad_norm=resolved.pop("max_grad_norm"),
+            _init_setup_model=False,
+            **kwargs,
         )
         self.preset = preset
         self.rap_coef = rap_coef

@@ -3,6 +3,7 @@
 Adding an algorithm is one :func:`register` call (here for the package's own): its rl_zoo3 name, the
 paper's name of it, its class and its hyperparameter file.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

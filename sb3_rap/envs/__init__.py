@@ -5,6 +5,7 @@ Ids: ``DMC-<domain>-<task>-<none|natural|noise|color>-v0`` (and ``DMC-v0`` for a
 ``CARLA-Town04-v0``.
 See docs/envs.md.
 """
+
 from sb3_rap.envs.registration import env_ids, register_envs
 from sb3_rap.envs.rendering import set_default_gl_backend
 

@@ -4,6 +4,7 @@ DBC's protocol: a pixel of the rendered frame is background (the bluish sky and 
 suite) where blue dominates, ``B > G and B > R``; there the distraction is painted in. Each kind
 draws its content from the env's distraction stream, so a seed fixes it and the split changes it.
 """
+
 from __future__ import annotations
 
 import os
@@ -102,8 +103,14 @@ class SolidColor:
         return self._image
 
 
-def make_background(kind: str, split: str, size: int, video_dir: str | os.PathLike | None = None,
-                    max_frames: int = 1000, max_videos: int | None = None):
+def make_background(
+    kind: str,
+    split: str,
+    size: int,
+    video_dir: str | os.PathLike | None = None,
+    max_frames: int = 1000,
+    max_videos: int | None = None,
+):
     """Build a background source.
 
     :param kind: one of :data:`BACKGROUNDS`

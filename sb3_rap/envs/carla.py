@@ -7,6 +7,7 @@ metres of progress along the road minus ``collision_penalty`` x collision impuls
 and a server of the same version are needed; without either, construction fails at once with a
 :class:`CarlaUnavailableError` saying what to start or install.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -21,9 +22,22 @@ from sb3_rap.envs.pixel_env import PixelEnv
 from sb3_rap.validation import CARLA_RULES, check_call, check_id_kwargs
 
 CAMERA_YAWS = (-120.0, -60.0, 0.0, 60.0, 120.0)  # left to right, degrees (CARLA yaw turns clockwise)
-WEATHERS = ("ClearNoon", "CloudyNoon", "WetNoon", "WetCloudyNoon", "MidRainyNoon", "HardRainNoon",
-            "SoftRainNoon", "ClearSunset", "CloudySunset", "WetSunset", "WetCloudySunset", "MidRainSunset",
-            "HardRainSunset", "SoftRainSunset")
+WEATHERS = (
+    "ClearNoon",
+    "CloudyNoon",
+    "WetNoon",
+    "WetCloudyNoon",
+    "MidRainyNoon",
+    "HardRainNoon",
+    "SoftRainNoon",
+    "ClearSunset",
+    "CloudySunset",
+    "WetSunset",
+    "WetCloudySunset",
+    "MidRainSunset",
+    "HardRainSunset",
+    "SoftRainSunset",
+)
 SENSOR_TIMEOUT_S = 10.0
 
 
@@ -65,12 +79,26 @@ class CarlaEnv(PixelEnv):
 
     argument_rules = CARLA_RULES
 
-    def __init__(self, host: str = "localhost", port: int = 2000, timeout: float = 10.0, town: str = "Town04",
-                 image_size: int = 84, fov: float = 60.0, frame_stack: int = 3, action_repeat: int = 8,
-                 episode_frames: int = 1000, frame_seconds: float = 0.05, num_vehicles: int = 20,
-                 collision_penalty: float = 1e-4, steer_penalty: float = 1.0, split: str = "train",
-                 traffic_manager_port: int = 8000, render_mode: str | None = None,
-                 id_kwargs: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        host: str = "localhost",
+        port: int = 2000,
+        timeout: float = 10.0,
+        town: str = "Town04",
+        image_size: int = 84,
+        fov: float = 60.0,
+        frame_stack: int = 3,
+        action_repeat: int = 8,
+        episode_frames: int = 1000,
+        frame_seconds: float = 0.05,
+        num_vehicles: int = 20,
+        collision_penalty: float = 1e-4,
+        steer_penalty: float = 1.0,
+        split: str = "train",
+        traffic_manager_port: int = 8000,
+        render_mode: str | None = None,
+        id_kwargs: dict[str, Any] | None = None,
+    ):
         check_call(CarlaEnv, self, locals())
         check_id_kwargs(type(self).__name__, id_kwargs, locals())
         self.image_size = image_size
@@ -81,9 +109,13 @@ class CarlaEnv(PixelEnv):
         self.collision_penalty = collision_penalty
         self.steer_penalty = steer_penalty
         self._set_up(  # actions: [throttle (+) / brake (-), steer]
-            split=split, render_mode=render_mode, frame_stack=frame_stack,
-            frame_shape=(image_size, image_size * len(CAMERA_YAWS)), action_shape=(2,),
-            action_repeat=action_repeat, max_episode_steps=self.steps_of(episode_frames, action_repeat),
+            split=split,
+            render_mode=render_mode,
+            frame_stack=frame_stack,
+            frame_shape=(image_size, image_size * len(CAMERA_YAWS)),
+            action_shape=(2,),
+            action_repeat=action_repeat,
+            max_episode_steps=self.steps_of(episode_frames, action_repeat),
             render_fps=self.fps_of(frame_seconds, action_repeat),
         )
         self._sensors: list = []
@@ -102,8 +134,10 @@ class CarlaEnv(PixelEnv):
         self._world, self._map = world, world.get_map()
 
     def _connect(self, host: str, port: int, timeout: float, town: str):
-        how = (f"start a CARLA 0.9.16 server (e.g. ./CarlaUE4.sh -RenderOffScreen -carla-rpc-port={port}) "
-               "or pass host= / port= of a running one")
+        how = (
+            f"start a CARLA 0.9.16 server (e.g. ./CarlaUE4.sh -RenderOffScreen -carla-rpc-port={port}) "
+            "or pass host= / port= of a running one"
+        )
         try:  # nothing listening fails here at once, instead of after the client's time-out
             socket.create_connection((host, port), timeout=min(timeout, 2.0)).close()
         except OSError as exc:
@@ -115,8 +149,9 @@ class CarlaEnv(PixelEnv):
             if not world.get_map().name.endswith(town):
                 world = client.load_world(town)
         except RuntimeError as exc:  # the client's time-out
-            raise CarlaUnavailableError(f"the CARLA server at {host}:{port} did not answer within "
-                                        f"{timeout} s ({exc}): {how}") from exc
+            raise CarlaUnavailableError(
+                f"the CARLA server at {host}:{port} did not answer within {timeout} s ({exc}): {how}"
+            ) from exc
         return client, world
 
     def _spawn_episode(self) -> None:
@@ -138,9 +173,12 @@ class CarlaEnv(PixelEnv):
             mount = carla.Transform(carla.Location(x=0.8, z=1.7), carla.Rotation(yaw=yaw))
             self._camera_queues.append(self._spawn_sensor(camera_bp, mount))
         self._collisions = self._spawn_sensor(library.find("sensor.other.collision"), carla.Transform())
-        car_bps = [bp for bp in library.filter("vehicle.*") if bp.has_attribute("number_of_wheels")
-                   and bp.get_attribute("number_of_wheels").as_int() == 4]
-        for i in order[1:self.num_vehicles + 1]:
+        car_bps = [
+            bp
+            for bp in library.filter("vehicle.*")
+            if bp.has_attribute("number_of_wheels") and bp.get_attribute("number_of_wheels").as_int() == 4
+        ]
+        for i in order[1 : self.num_vehicles + 1]:
             other = world.try_spawn_actor(car_bps[rng.integers(len(car_bps))], spawn_points[i])
             if other is not None:
                 other.set_autopilot(True, self._traffic_manager.get_port())
@@ -178,7 +216,7 @@ class CarlaEnv(PixelEnv):
         impulse = 0.0
         while not self._collisions.empty():  # events so far (a late one counts in the next frame)
             normal = self._collisions.get_nowait().normal_impulse
-            impulse += math.sqrt(normal.x ** 2 + normal.y ** 2 + normal.z ** 2)
+            impulse += math.sqrt(normal.x**2 + normal.y**2 + normal.z**2)
         velocity = self._ego.get_velocity()
         forward = self._map.get_waypoint(self._ego.get_location()).transform.get_forward_vector()
         progress = (velocity.x * forward.x + velocity.y * forward.y) * self.frame_seconds
@@ -208,15 +246,17 @@ class CarlaEnv(PixelEnv):
         :return: ``(observation, reward, terminated, truncated, info)``
         """
         pedal, steer = (float(a) for a in np.clip(action, -1.0, 1.0))
-        self._ego.apply_control(self._carla.VehicleControl(
-            throttle=max(pedal, 0.0), brake=max(-pedal, 0.0), steer=steer))
+        self._ego.apply_control(
+            self._carla.VehicleControl(throttle=max(pedal, 0.0), brake=max(-pedal, 0.0), steer=steer)
+        )
         reward, progress, impulse = 0.0, 0.0, 0.0
         for _ in range(self.action_repeat):
             image, frame_progress, frame_impulse = self._tick()
             progress += frame_progress
             impulse += frame_impulse
-            reward += (frame_progress - self.collision_penalty * frame_impulse
-                       - self.steer_penalty * abs(steer))
+            reward += (
+                frame_progress - self.collision_penalty * frame_impulse - self.steer_penalty * abs(steer)
+            )
             self._frames += 1
         info = {"weather": self._weather, "progress": progress, "collision_impulse": impulse}
         return self._stack.push(image), reward, False, self._frames >= self.episode_frames, info

@@ -3,6 +3,7 @@
 One agent step repeats the action for ``action_repeat`` suite control steps ("frames"), sums their
 rewards and renders once. Episodes last ``episode_frames`` frames and end by truncation.
 """
+
 from __future__ import annotations
 
 import os
@@ -16,8 +17,12 @@ from sb3_rap.envs.rendering import gl_backend_error, set_default_gl_backend
 from sb3_rap.validation import DMC_RULES, check_call, check_id_kwargs
 
 # Table 3 of the paper; other tasks default to DEFAULT_ACTION_REPEAT.
-ACTION_REPEAT = {("cartpole", "swingup"): 8, ("cheetah", "run"): 4, ("finger", "spin"): 2,
-                 ("walker", "walk"): 2}
+ACTION_REPEAT = {
+    ("cartpole", "swingup"): 8,
+    ("cheetah", "run"): 4,
+    ("finger", "spin"): 2,
+    ("walker", "walk"): 2,
+}
 PAPER_TASKS = tuple(ACTION_REPEAT)
 DEFAULT_ACTION_REPEAT = 2
 
@@ -57,18 +62,32 @@ class DMCEnv(PixelEnv):
 
     argument_rules = DMC_RULES
 
-    def __init__(self, domain: str, task: str, background: str = "none", split: str = "train",
-                 image_size: int = 84, frame_stack: int = 3, action_repeat: int | None = None,
-                 episode_frames: int = 1000, camera_id: int | None = None, fast_render: bool = False,
-                 video_dir: str | os.PathLike | None = None, max_frames: int = 1000,
-                 max_videos: int | None = None, render_mode: str | None = None,
-                 id_kwargs: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        domain: str,
+        task: str,
+        background: str = "none",
+        split: str = "train",
+        image_size: int = 84,
+        frame_stack: int = 3,
+        action_repeat: int | None = None,
+        episode_frames: int = 1000,
+        camera_id: int | None = None,
+        fast_render: bool = False,
+        video_dir: str | os.PathLike | None = None,
+        max_frames: int = 1000,
+        max_videos: int | None = None,
+        render_mode: str | None = None,
+        id_kwargs: dict[str, Any] | None = None,
+    ):
         check_call(DMCEnv, self, locals())
         check_id_kwargs(type(self).__name__, id_kwargs, locals())
         suite = _load_suite()
         if (domain, task) not in suite.ALL_TASKS:
-            raise ValueError(f"unknown dm_control task {domain}-{task}; choose from "
-                             + ", ".join(f"{d}-{t}" for d, t in suite.ALL_TASKS))
+            raise ValueError(
+                f"unknown dm_control task {domain}-{task}; choose from "
+                + ", ".join(f"{d}-{t}" for d, t in suite.ALL_TASKS)
+            )
         self.domain = domain
         self.task = task
         self.background_kind = background
@@ -86,8 +105,12 @@ class DMCEnv(PixelEnv):
         spec = self._env.action_spec()
         self._action_low, self._action_high = spec.minimum, spec.maximum
         self._set_up(
-            split=split, render_mode=render_mode, frame_stack=frame_stack,
-            frame_shape=(image_size, image_size), action_shape=spec.shape, action_repeat=action_repeat,
+            split=split,
+            render_mode=render_mode,
+            frame_stack=frame_stack,
+            frame_shape=(image_size, image_size),
+            action_shape=spec.shape,
+            action_repeat=action_repeat,
             max_episode_steps=self.steps_of(episode_frames, action_repeat),
             render_fps=self.fps_of(self._env.control_timestep(), action_repeat),
         )

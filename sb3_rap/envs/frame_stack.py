@@ -1,4 +1,5 @@
 """Frame stacking inside the env: channel-first uint8 stacks, the reset frame repeated to fill the stack."""
+
 from __future__ import annotations
 
 from collections import deque

@@ -4,6 +4,7 @@
 Reward per step: metres driven along the road times ``distance_scale``, minus ``collision_penalty``
 when the ego car crashes or leaves the road (both end the episode).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,35 +33,54 @@ class HighwayPixelsEnv(PixelEnv):
 
     argument_rules = HIGHWAY_RULES
 
-    def __init__(self, image_size: int = 84, frame_stack: int = 3, lanes: int = 4, vehicles: int = 50,
-                 episode_steps: int = 600, policy_frequency: int = 5, simulation_frequency: int = 5,
-                 distance_scale: float = 0.1, collision_penalty: float = 10.0, split: str = "train",
-                 render_mode: str | None = None):
+    def __init__(
+        self,
+        image_size: int = 84,
+        frame_stack: int = 3,
+        lanes: int = 4,
+        vehicles: int = 50,
+        episode_steps: int = 600,
+        policy_frequency: int = 5,
+        simulation_frequency: int = 5,
+        distance_scale: float = 0.1,
+        collision_penalty: float = 10.0,
+        split: str = "train",
+        render_mode: str | None = None,
+    ):
         check_call(HighwayPixelsEnv, self, locals())
         try:
             from highway_env.envs.highway_env import HighwayEnvFast
         except ModuleNotFoundError as exc:
-            raise ModuleNotFoundError("the highway env needs highway-env: "
-                                      "pip install 'sb3-rap[highway]'") from exc
+            raise ModuleNotFoundError(
+                "the highway env needs highway-env: pip install 'sb3-rap[highway]'"
+            ) from exc
         self.distance_scale, self.collision_penalty = distance_scale, collision_penalty
         # highway-env's fast variant: only the ego car's collisions are checked (the others' are O(n^2)).
-        self._env = HighwayEnvFast(render_mode="rgb_array", config={
-            "action": {"type": "ContinuousAction"},
-            "lanes_count": lanes,
-            "vehicles_count": vehicles,
-            "duration": episode_steps / policy_frequency,  # seconds
-            "policy_frequency": policy_frequency,
-            "simulation_frequency": simulation_frequency,
-            "offroad_terminal": True,
-            "screen_width": image_size,
-            "screen_height": image_size,
-            "scaling": image_size / VIEW_METRES,
-            "centering_position": [0.3, 0.5],
-        })
+        self._env = HighwayEnvFast(
+            render_mode="rgb_array",
+            config={
+                "action": {"type": "ContinuousAction"},
+                "lanes_count": lanes,
+                "vehicles_count": vehicles,
+                "duration": episode_steps / policy_frequency,  # seconds
+                "policy_frequency": policy_frequency,
+                "simulation_frequency": simulation_frequency,
+                "offroad_terminal": True,
+                "screen_width": image_size,
+                "screen_height": image_size,
+                "scaling": image_size / VIEW_METRES,
+                "centering_position": [0.3, 0.5],
+            },
+        )
         self._set_up(
-            split=split, render_mode=render_mode, frame_stack=frame_stack,
-            frame_shape=(image_size, image_size), action_shape=(2,), action_repeat=1,
-            max_episode_steps=episode_steps, render_fps=policy_frequency,
+            split=split,
+            render_mode=render_mode,
+            frame_stack=frame_stack,
+            frame_shape=(image_size, image_size),
+            action_shape=(2,),
+            action_repeat=1,
+            max_episode_steps=episode_steps,
+            render_fps=policy_frequency,
         )
         self._x = 0.0
 

@@ -6,6 +6,7 @@ action for ``action_repeat`` physics steps and sums their rewards. The frame is 
 by DBC's colour rule) with the orange rod and a grey pivot drawn on it; the background source replaces
 the sky.
 """
+
 from __future__ import annotations
 
 import math
@@ -61,10 +62,19 @@ class PixelPendulumEnv(PixelEnv):
 
     argument_rules = PENDULUM_RULES
 
-    def __init__(self, background: str = "natural", split: str = "train", image_size: int = 48,
-                 frame_stack: int = 3, action_repeat: int = 2, episode_frames: int = 200,
-                 video_dir: str | os.PathLike | None = None, max_frames: int = 1000,
-                 render_mode: str | None = None, id_kwargs: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        background: str = "natural",
+        split: str = "train",
+        image_size: int = 48,
+        frame_stack: int = 3,
+        action_repeat: int = 2,
+        episode_frames: int = 200,
+        video_dir: str | os.PathLike | None = None,
+        max_frames: int = 1000,
+        render_mode: str | None = None,
+        id_kwargs: dict[str, Any] | None = None,
+    ):
         check_call(PixelPendulumEnv, self, locals())
         check_id_kwargs(type(self).__name__, id_kwargs, locals())
         self.background_kind = background
@@ -73,8 +83,12 @@ class PixelPendulumEnv(PixelEnv):
         self._pendulum = PendulumEnv()
         self._background = make_background(background, split, image_size, video_dir, max_frames)
         self._set_up(
-            split=split, render_mode=render_mode, frame_stack=frame_stack,
-            frame_shape=(image_size, image_size), action_shape=(1,), action_repeat=action_repeat,
+            split=split,
+            render_mode=render_mode,
+            frame_stack=frame_stack,
+            frame_shape=(image_size, image_size),
+            action_shape=(1,),
+            action_repeat=action_repeat,
             max_episode_steps=self.steps_of(episode_frames, action_repeat),
             render_fps=self.fps_of(self._pendulum.dt, action_repeat),
         )
@@ -116,4 +130,3 @@ class PixelPendulumEnv(PixelEnv):
                 break
         obs = self._stack.push(self._observe())
         return obs, reward, False, self._frames >= self.episode_frames, {"background": self._background_name}
-

@@ -1,4 +1,5 @@
 """The conventions every sb3-rap env keeps (docs/ARCHITECTURE.md, "Environment conventions") as code."""
+
 from __future__ import annotations
 
 import math

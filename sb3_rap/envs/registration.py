@@ -1,4 +1,5 @@
 """Gymnasium ids of the package's envs (docs/ARCHITECTURE.md, "Environment conventions")."""
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -35,21 +36,34 @@ def env_ids() -> list[str]:
 def _register(env_id: str, entry_point: str, nondeterministic: bool = False, **kwargs) -> None:
     # id_kwargs: the env refuses gym.make(env_id, background=...) that contradicts what the id names
     if env_id not in gym.registry:
-        gym.register(id=env_id, entry_point=entry_point, nondeterministic=nondeterministic,
-                     kwargs={**kwargs, "id_kwargs": kwargs} if kwargs else {})
+        gym.register(
+            id=env_id,
+            entry_point=entry_point,
+            nondeterministic=nondeterministic,
+            kwargs={**kwargs, "id_kwargs": kwargs} if kwargs else {},
+        )
 
 
 def register_envs() -> None:
     """Register all ids (idempotent); ``DMC-v0`` takes any suite task via ``domain=`` and ``task=``."""
     for domain, task in PAPER_TASKS:
         for background in BACKGROUNDS:
-            _register(dmc_id(domain, task, background), "sb3_rap.envs.dmc:DMCEnv",
-                      domain=domain, task=task, background=background)
+            _register(
+                dmc_id(domain, task, background),
+                "sb3_rap.envs.dmc:DMCEnv",
+                domain=domain,
+                task=task,
+                background=background,
+            )
     _register("DMC-v0", "sb3_rap.envs.dmc:DMCEnv")
     for task in ROBOSUITE_TASKS:
         for distracted in (False, True):
-            _register(robosuite_id(task, distracted), "sb3_rap.envs.robosuite:RobosuiteEnv",
-                      task=task, distracted=distracted)
+            _register(
+                robosuite_id(task, distracted),
+                "sb3_rap.envs.robosuite:RobosuiteEnv",
+                task=task,
+                distracted=distracted,
+            )
     for background in BACKGROUNDS:
         _register(pendulum_id(background), "sb3_rap.envs.pendulum:PixelPendulumEnv", background=background)
     _register("Highway-pixels-v0", "sb3_rap.envs.highway:HighwayPixelsEnv")

@@ -1,4 +1,5 @@
 """Headless OpenGL for MuJoCo: a default backend, and one clear error when no backend works."""
+
 from __future__ import annotations
 
 import os

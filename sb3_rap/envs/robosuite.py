@@ -1,6 +1,7 @@
 """Robosuite Door and TwoArmPegInHole from pixels (paper Sec. 6): Panda arms, 20 Hz control,
 500-step episodes, 128x128 images, shaped reward; ``distracted`` re-draws the scene's look per episode.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -33,10 +34,21 @@ class RobosuiteEnv(PixelEnv):
 
     argument_rules = ROBOSUITE_RULES
 
-    def __init__(self, task: str = "Door", distracted: bool = False, split: str = "train",
-                 image_size: int = 128, frame_stack: int = 3, camera: str = "agentview", horizon: int = 500,
-                 control_freq: int = 20, reward_shaping: bool = True, robots: str | list[str] | None = None,
-                 render_mode: str | None = None, id_kwargs: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        task: str = "Door",
+        distracted: bool = False,
+        split: str = "train",
+        image_size: int = 128,
+        frame_stack: int = 3,
+        camera: str = "agentview",
+        horizon: int = 500,
+        control_freq: int = 20,
+        reward_shaping: bool = True,
+        robots: str | list[str] | None = None,
+        render_mode: str | None = None,
+        id_kwargs: dict[str, Any] | None = None,
+    ):
         check_call(RobosuiteEnv, self, locals())
         check_id_kwargs(type(self).__name__, id_kwargs, locals())
         set_default_gl_backend()
@@ -44,11 +56,13 @@ class RobosuiteEnv(PixelEnv):
             import mujoco
             import robosuite
         except ModuleNotFoundError as exc:
-            raise ModuleNotFoundError("Robosuite envs need robosuite: "
-                                      "pip install 'sb3-rap[robosuite]'") from exc
+            raise ModuleNotFoundError(
+                "Robosuite envs need robosuite: pip install 'sb3-rap[robosuite]'"
+            ) from exc
         except Exception as exc:  # robosuite loads the OpenGL backend at import time
             raise gl_backend_error(exc) from exc
         from sb3_rap.envs.robosuite_randomization import SceneRandomizer
+
         self.task = task
         self.distracted = distracted
         self.image_size = image_size
@@ -58,9 +72,16 @@ class RobosuiteEnv(PixelEnv):
             # Images are rendered by this class, not by robosuite's observables; no hard reset keeps
             # resets fast (the scene is re-drawn in place instead).
             self._env = robosuite.make(
-                task, robots=robots or ROBOTS.get(task, "Panda"), has_renderer=False,
-                has_offscreen_renderer=True, use_camera_obs=False, use_object_obs=False,
-                control_freq=control_freq, horizon=horizon, ignore_done=True, hard_reset=False,
+                task,
+                robots=robots or ROBOTS.get(task, "Panda"),
+                has_renderer=False,
+                has_offscreen_renderer=True,
+                use_camera_obs=False,
+                use_object_obs=False,
+                control_freq=control_freq,
+                horizon=horizon,
+                ignore_done=True,
+                hard_reset=False,
                 reward_shaping=reward_shaping,
             )
         except (RuntimeError, ImportError, mujoco.FatalError) as exc:  # the GL context is made here
@@ -69,9 +90,14 @@ class RobosuiteEnv(PixelEnv):
         low, high = self._env.action_spec
         self._action_low, self._action_high = low, high
         self._set_up(
-            split=split, render_mode=render_mode, frame_stack=frame_stack,
-            frame_shape=(image_size, image_size), action_shape=low.shape, action_repeat=1,
-            max_episode_steps=horizon, render_fps=control_freq,
+            split=split,
+            render_mode=render_mode,
+            frame_stack=frame_stack,
+            frame_shape=(image_size, image_size),
+            action_shape=low.shape,
+            action_repeat=1,
+            max_episode_steps=horizon,
+            render_fps=control_freq,
         )
         self._t = 0
 

@@ -4,6 +4,7 @@ lighting (position, direction, luminance) and the camera pose.
 It edits the compiled MuJoCo model in place (robosuite's colour modder needs mujoco 3.1.1); the
 caller re-draws at each episode start, so the scene stays fixed within an episode.
 """
+
 from __future__ import annotations
 
 import re
@@ -12,8 +13,17 @@ import mujoco
 import numpy as np
 
 # Model fields this randomiser writes; their defaults are restored before each draw.
-FIELDS = ("geom_rgba", "mat_rgba", "light_pos", "light_dir", "light_diffuse", "light_ambient",
-          "light_specular", "cam_pos", "cam_quat")
+FIELDS = (
+    "geom_rgba",
+    "mat_rgba",
+    "light_pos",
+    "light_dir",
+    "light_diffuse",
+    "light_ambient",
+    "light_specular",
+    "cam_pos",
+    "cam_quat",
+)
 _ROBOT_GEOM = re.compile(r"^(?:robot|gripper|fixed_mount|mount)(\d+)_")
 LIGHT_SHIFT_M = 0.5  # light position perturbation per axis
 LIGHT_TILT = 0.35  # direction perturbation per axis (unit vector, ~20 degrees)
@@ -34,8 +44,9 @@ def _part_geoms(model: mujoco.MjModel) -> list[np.ndarray]:
         elif "table" in name:
             table.append(g)
     if not table:
-        table = [g for g in range(model.ngeom)
-                 if mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) == "floor"]
+        table = [
+            g for g in range(model.ngeom) if mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) == "floor"
+        ]
     return [np.array(ids) for _, ids in sorted(robots.items())] + [np.array(table)]
 
 

@@ -1,4 +1,5 @@
 """The train/eval split of distractions: disjoint footage, distinct random streams."""
+
 from __future__ import annotations
 
 import numpy as np

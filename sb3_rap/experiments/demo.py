@@ -45,12 +45,20 @@ def run_demo(
     env_kwargs = dict(image_size=image_size)
     env = Monitor(gym.make(env_id, **env_kwargs))
     model = RAPSAC(
-        "CnnPolicy", env, buffer_size=max(timesteps, 1000), learning_starts=learning_starts,
-        mixed_precision=bf16, seed=seed, verbose=0, device="auto",
+        "CnnPolicy",
+        env,
+        buffer_size=max(timesteps, 1000),
+        learning_starts=learning_starts,
+        mixed_precision=bf16,
+        seed=seed,
+        verbose=0,
+        device="auto",
     )
-    print(f"training RAPSAC on {env_id} ({image_size}x{image_size}, action repeat "
-          f"{env.get_wrapper_attr('action_repeat')}) for {timesteps} agent steps on {model.device}"
-          f"{' with bf16 autocast' if bf16 else ''}")
+    print(
+        f"training RAPSAC on {env_id} ({image_size}x{image_size}, action repeat "
+        f"{env.get_wrapper_attr('action_repeat')}) for {timesteps} agent steps on {model.device}"
+        f"{' with bf16 autocast' if bf16 else ''}"
+    )
     start = time.perf_counter()
     model.learn(timesteps, progress_bar=True)
     train_seconds = time.perf_counter() - start
@@ -78,8 +86,10 @@ def run_demo(
     plot_training(env, mean, random_mean, out / "curve.png")
     save_clip(model, eval_env, seed, out / "episode.gif")
     print(json.dumps(result, indent=2))
-    print(f"held-out footage, {eval_episodes} episodes: RAPSAC {mean:.1f} +- {std:.1f}, "
-          f"random policy {random_mean:.1f}")
+    print(
+        f"held-out footage, {eval_episodes} episodes: RAPSAC {mean:.1f} +- {std:.1f}, "
+        f"random policy {random_mean:.1f}"
+    )
     for name in ("rapsac.zip", "result.json", "curve.png", "episode.gif"):
         print(f"saved {out / name}")
     return result

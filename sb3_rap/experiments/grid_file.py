@@ -96,7 +96,12 @@ def grid_specs(grid: dict[str, Any]) -> list[RunSpec]:
     overrides = merge(overrides, parse_assignments(grid["set"]))
     sources = [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]
     return expand_grid(
-        grid["methods"], grid["tasks"], grid["seeds"], conf_dir=grid["conf_dir"], overrides=overrides,
-        sweep=grid["sweep"], timesteps=grid["timesteps"],
+        grid["methods"],
+        grid["tasks"],
+        grid["seeds"],
+        conf_dir=grid["conf_dir"],
+        overrides=overrides,
+        sweep=grid["sweep"],
+        timesteps=grid["timesteps"],
         overrides_where=" / ".join(filter(None, sources)) or "--timesteps",
     )

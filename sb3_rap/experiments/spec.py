@@ -74,6 +74,7 @@ class RunOptions:
 
     def __post_init__(self) -> None:
         check_arguments(type(self).__name__, RUN_OPTIONS_RULES, vars(self))
+
     status_interval: float = 10.0
 
 

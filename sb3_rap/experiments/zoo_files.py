@@ -3,6 +3,7 @@ Table 3's action repeats from ``sb3_rap.envs.dmc.ACTION_REPEAT``, the registered
 algorithm's own lines. ``python -m sb3_rap.experiments.zoo_files`` rewrites the files; tests/test_zoo.py
 checks that they are in sync. rl_zoo3 reads the files as they are.
 """
+
 from __future__ import annotations
 
 from sb3_rap.algos.registry import ALGORITHMS
@@ -121,8 +122,11 @@ def render(algo: str) -> str:
     :param algo: one of the package's own algorithms (a key of ``OWN``)
     :return: the text of its ``zoo_configs/<algo>.yml``"""
     dmc = "\n".join(
-        _aliased([dmc_id(domain, task, b) for b in BACKGROUNDS], f"{domain}-{task}",
-                 f"  <<: *dmc\n  env_kwargs: {{action_repeat: {repeat}}}\n")
+        _aliased(
+            [dmc_id(domain, task, b) for b in BACKGROUNDS],
+            f"{domain}-{task}",
+            f"  <<: *dmc\n  env_kwargs: {{action_repeat: {repeat}}}\n",
+        )
         for (domain, task), repeat in ACTION_REPEAT.items()
     )
     robosuite = "".join(
@@ -133,7 +137,10 @@ def render(algo: str) -> str:
     pendulum_body = "  <<: *dmc\n  n_timesteps: 100000\n"
     pendulum = _aliased([pendulum_id(b) for b in BACKGROUNDS], "pixel-pendulum", pendulum_body)
     header = HEADER.format(
-        cls=ALGORITHMS[algo].cls.__name__, algo=algo, trained_too=TRAINED_TOO[algo], own=OWN[algo],
+        cls=ALGORITHMS[algo].cls.__name__,
+        algo=algo,
+        trained_too=TRAINED_TOO[algo],
+        own=OWN[algo],
         carla_repeat=keyword_defaults(CarlaEnv)["action_repeat"],
     )
     robosuite_part = f"\n# Robosuite (one control step per agent step)\n{robosuite}\n"

@@ -1,5 +1,6 @@
 """Exact behavioural metrics on finite MDPs (pi-bisimulation, MICo, shift-MICo, RAP), solved to a
 tolerance by fixed-point iteration: the oracle for what the networks learn. See docs/metrics.md."""
+
 from sb3_rap.metrics.bisimulation import bisimulation_metric, bisimulation_operator, wasserstein1
 from sb3_rap.metrics.learned import (
     LearnedComparison,

@@ -1,4 +1,5 @@
 """The pi-bisimulation metric (Castro 2020; paper Theorem 3.1), with W1 solved exactly by POT."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -7,6 +7,7 @@ free estimate of the exact (also non-zero) RAP self-distance. The embedding form
 represent every distance matrix, so the rank agreement (Spearman) is the headline figure; the
 value-bound violation rate checks the scale.
 """
+
 from __future__ import annotations
 
 import copy
@@ -131,8 +132,15 @@ def train_rap_encoder(
     encoder = VectorEncoder(space, features_dim, hidden=(hidden,))
     objective = RAPObjective(features_dim, mdp.n_actions, angle_weight=angle_weight, hidden=hidden)
     return train_metric_encoder(
-        mdp, encoder, objective, lambda states, rng: obs[states], steps=steps, learning_rate=learning_rate,
-        batch_size=batch_size, encoder_tau=encoder_tau, seed=seed,
+        mdp,
+        encoder,
+        objective,
+        lambda states, rng: obs[states],
+        steps=steps,
+        learning_rate=learning_rate,
+        batch_size=batch_size,
+        encoder_tau=encoder_tau,
+        seed=seed,
     )
 
 

@@ -1,4 +1,5 @@
 """A finite MDP under a fixed policy: the object every exact metric is computed on."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,5 +1,6 @@
 """MICo (Castro et al. 2021; paper Theorem 3.3) and the "shift" MICo that sampled-reward losses
 converge to (Definition 4.1, Lemma 4.2)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -15,6 +15,7 @@ features, and an expected next feature vector that is no state's (e.g. it falls 
 Theorem 5.3 (``|V_i - V_j| <= d_G``) assumes ``E_{s'} V(s') = V(E[s'])``. That holds in case (a);
 in case (b) it can fail (V need not be affine in the features), and so can the bound.
 """
+
 from __future__ import annotations
 
 import numpy as np

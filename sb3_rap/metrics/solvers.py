@@ -1,4 +1,5 @@
 """Banach fixed-point iteration for the metric operators (each a gamma-contraction in the sup norm)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,5 @@
 """Small MDPs to run the exact metrics on: a grid world, a chain and random MDPs."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -78,7 +79,9 @@ def chain_world(
     """
     std = np.asarray(reward_std, dtype=np.float64)
     if std.ndim not in (0, 1) or (std.ndim == 1 and std.shape != (n_states,)):
-        raise ValueError(f"reward_std must be a number or one value per state ({n_states}), got shape {std.shape}")
+        raise ValueError(
+            f"reward_std must be a number or one value per state ({n_states}), got shape {std.shape}"
+        )
     P = np.zeros((n_states, 2, n_states))
     R = np.zeros((n_states, 2))
     for s in range(n_states):

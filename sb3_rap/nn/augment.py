@@ -1,4 +1,5 @@
 """DrQ's image augmentation (Yarats et al. 2021, "Image Augmentation Is All You Need"): random shift."""
+
 from __future__ import annotations
 
 import torch

@@ -4,6 +4,7 @@ A learned distance alone cannot tell: the RAP distance of Def. 5.4 with a small 
 norms, so equal norms look like a collapse and a collapse onto one direction with varied norms does not.
 These measures look at directions.
 """
+
 from __future__ import annotations
 
 import torch

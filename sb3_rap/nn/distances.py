@@ -1,4 +1,5 @@
 """Distances on embedding vectors (pure functions, batched over the leading dimension)."""
+
 from __future__ import annotations
 
 import torch
@@ -23,7 +24,9 @@ def angle(x: Tensor, y: Tensor) -> Tensor:
     sin2 = 1.0 - cos * cos
     positive = sin2 > 0
     # double-where: the untaken branch must have a finite gradient too
-    sin = torch.where(positive, torch.where(positive, sin2, torch.ones_like(sin2)).sqrt(), torch.zeros_like(sin2))
+    sin = torch.where(
+        positive, torch.where(positive, sin2, torch.ones_like(sin2)).sqrt(), torch.zeros_like(sin2)
+    )
     return torch.atan2(sin, cos).float()
 
 

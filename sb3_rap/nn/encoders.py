@@ -1,4 +1,5 @@
 """State encoders phi: observation -> R^n (paper App. B.3, Table 2)."""
+
 from __future__ import annotations
 
 from typing import ClassVar, Sequence
@@ -56,7 +57,9 @@ class PixelEncoder(BaseFeaturesExtractor):
                 "(already scaled) with policy_kwargs=dict(normalize_images=False), as in SB3."
             )
         if len(kernels) != len(strides):
-            raise ValueError(f"kernels {tuple(kernels)} and strides {tuple(strides)} must have the same length")
+            raise ValueError(
+                f"kernels {tuple(kernels)} and strides {tuple(strides)} must have the same length"
+            )
         super().__init__(observation_space, features_dim)
         in_channels, height, width = observation_space.shape
         out_h, out_w = height, width
@@ -72,7 +75,9 @@ class PixelEncoder(BaseFeaturesExtractor):
         for i, (k, s) in enumerate(zip(kernels, strides)):
             layers += [nn.Conv2d(in_channels if i == 0 else channels, channels, k, stride=s), nn.ReLU()]
         self.convs = nn.Sequential(*layers, nn.Flatten()).to(memory_format=torch.channels_last)
-        self.head = nn.Sequential(nn.Linear(channels * out_h * out_w, features_dim), nn.LayerNorm(features_dim))
+        self.head = nn.Sequential(
+            nn.Linear(channels * out_h * out_w, features_dim), nn.LayerNorm(features_dim)
+        )
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         return self.head(self.convs(observations.contiguous(memory_format=torch.channels_last)))
@@ -89,9 +94,13 @@ class VectorEncoder(BaseFeaturesExtractor):
 
     argument_rules: ClassVar[dict[str, Rule]] = VECTOR_ENCODER_RULES
 
-    def __init__(self, observation_space: gym.Space, features_dim: int = 100, hidden: Sequence[int] = (256,)) -> None:
+    def __init__(
+        self, observation_space: gym.Space, features_dim: int = 100, hidden: Sequence[int] = (256,)
+    ) -> None:
         check_call(VectorEncoder, self, locals())
-        if not isinstance(observation_space, gym.spaces.Box) or is_image_space(observation_space, check_channels=False):
+        if not isinstance(observation_space, gym.spaces.Box) or is_image_space(
+            observation_space, check_channels=False
+        ):
             raise ValueError(
                 f"MlpPolicy's VectorEncoder needs a Box of vectors, got {observation_space}. "
                 f"Use 'CnnPolicy' for images (or flatten Dict spaces with gymnasium.wrappers.FlattenObservation)."

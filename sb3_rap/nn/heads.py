@@ -1,4 +1,5 @@
 """Gaussian heads: the learned reward r_psi(z) and dynamics P_eta(z, a) of paper Sec. 5.2 / App. B.1.2."""
+
 from __future__ import annotations
 
 import torch
@@ -22,7 +23,11 @@ class GaussianHead(nn.Module):
     """
 
     def __init__(
-        self, in_dim: int, out_dim: int, hidden: int = HIDDEN, sigma_bounds: tuple[float, float] = SIGMA_BOUNDS
+        self,
+        in_dim: int,
+        out_dim: int,
+        hidden: int = HIDDEN,
+        sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
     ):
         super().__init__()
         if not 0 < sigma_bounds[0] < sigma_bounds[1]:
@@ -39,7 +44,9 @@ class GaussianHead(nn.Module):
 class RewardHead(GaussianHead):
     """r_psi(z) = (mu_r, sigma_r): Gaussian over the (action-repeat summed) reward given the embedding."""
 
-    def __init__(self, features_dim: int, hidden: int = HIDDEN, sigma_bounds: tuple[float, float] = SIGMA_BOUNDS):
+    def __init__(
+        self, features_dim: int, hidden: int = HIDDEN, sigma_bounds: tuple[float, float] = SIGMA_BOUNDS
+    ):
         super().__init__(features_dim, 1, hidden, sigma_bounds)
 
 

@@ -4,6 +4,7 @@ The paper is silent on initialisation. With PyTorch's defaults the paper's encod
 collapsed (pairwise cosine of real 84x84 frames ~0.97 at init, ~0.84 with this one) and the variance
 in front of its final LayerNorm is ~2e-4, close to LayerNorm's eps.
 """
+
 from __future__ import annotations
 
 import torch

@@ -1,4 +1,5 @@
 """Loss functions on tensors (pure: no networks, no state)."""
+
 from __future__ import annotations
 
 import torch.nn.functional as F

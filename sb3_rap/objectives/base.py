@@ -1,4 +1,5 @@
 """What every auxiliary representation objective receives and returns."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

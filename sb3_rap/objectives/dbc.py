@@ -1,5 +1,6 @@
 """The DBC objective (Zhang et al. 2021, "Learning Invariant Representations for RL without
 Reconstruction"): bisimulation loss with a learned Gaussian dynamics model and a reward decoder."""
+
 from __future__ import annotations
 
 import torch

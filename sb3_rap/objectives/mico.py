@@ -1,4 +1,5 @@
 """The MICo objective (Castro et al. 2021) in its sampled form, Eq. 7 of the RAP paper."""
+
 from __future__ import annotations
 
 import torch.nn.functional as F

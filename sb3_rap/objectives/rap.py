@@ -1,4 +1,5 @@
 """The RAP objective (paper Sec. 5.2, Eq. 15 / 23) with its Gaussian reward and dynamics heads."""
+
 from __future__ import annotations
 
 import torch
@@ -80,7 +81,9 @@ class RAPObjective(AuxiliaryObjective):
         if reward_scale == "std":  # running variance of the batch rewards (negative: none seen yet), saved
             self.register_buffer("reward_var", torch.tensor(-1.0))
         if next_state_distance not in NEXT_STATE_DISTANCES:
-            raise ValueError(f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}")
+            raise ValueError(
+                f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}"
+            )
         self.rap_coef = rap_coef
         self.dynamics_coef = dynamics_coef
         self.reward_coef = reward_coef
@@ -90,13 +93,17 @@ class RAPObjective(AuxiliaryObjective):
         self.next_state_distance = next_state_distance
         self.huber = huber
         if next_state_encoder not in NEXT_STATE_ENCODERS:
-            raise ValueError(f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}")
+            raise ValueError(
+                f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}"
+            )
         self.next_state_encoder = next_state_encoder
         self.absorbing_terminals = absorbing_terminals
         # phi_bar(s) feeds the dynamics model's prediction only when the next states are learned
         self.needs_target_embedding = learned_dynamics and next_state_encoder == "target"
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
-        self.dynamics_head = DynamicsHead(features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics)
+        self.dynamics_head = DynamicsHead(
+            features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics
+        )
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
         return rap_distance(x, y, self.angle_weight)  # Def. 5.4
