@@ -58,11 +58,20 @@ PIXEL_KWARGS = dict(
 
 
 def method_spec(label: str) -> tuple[str, dict]:
-    """``"rapsac+preset=official+rap_coef=0.1"`` -> ``("rapsac", {"preset": "official", "rap_coef": 0.1})``."""
+    """``"rapsac+preset=official+rap_coef=0.1"`` -> ``("rapsac", {"preset": "official", "rap_coef": 0.1})``;
+    ``policy.<key>=<value>`` goes into ``policy_kwargs``: ``{"policy_kwargs": {"actor_encoder": "shared"}}``."""
     from sb3_rap.experiments.config import parse_assignment
 
     name, *overrides = label.split("+")
-    return name, dict(parse_assignment(item, "method") for item in overrides)
+    kwargs, policy_kwargs = {}, {}
+    for key, value in (parse_assignment(item, "method") for item in overrides):
+        if key.startswith("policy."):
+            policy_kwargs[key.removeprefix("policy.")] = value
+        else:
+            kwargs[key] = value
+    if policy_kwargs:
+        kwargs["policy_kwargs"] = policy_kwargs
+    return name, kwargs
 
 
 def make_model(label: str, env, seed: int, base_kwargs: dict):
@@ -72,7 +81,8 @@ def make_model(label: str, env, seed: int, base_kwargs: dict):
 
     name, overrides = method_spec(label)
     policy = "MlpPolicy" if len(env.observation_space.shape) == 1 else "CnnPolicy"
-    kwargs = {**base_kwargs, **overrides}
+    policy_kwargs = {**base_kwargs.get("policy_kwargs", {}), **overrides.pop("policy_kwargs", {})}
+    kwargs = {**base_kwargs, **overrides, "policy_kwargs": policy_kwargs}
     if name == "sac":
         return SAC(policy, env, seed=seed, device="cpu", **kwargs)
     return method_class(name)(policy, env, seed=seed, device="cpu", **kwargs)
@@ -362,8 +372,9 @@ def main() -> None:
     methods = args.methods or list(PIXEL_METHODS if pixels else STATE_METHODS)
     base = {
         **(PIXEL_KWARGS if pixels else STATE_KWARGS),
-        **(method_spec("x+" + "+".join(args.set))[1] if args.set else {}),
     }
+    for key, value in (method_spec("x+" + "+".join(args.set))[1] if args.set else {}).items():
+        base[key] = {**base.get(key, {}), **value} if key == "policy_kwargs" else value
     env_kwargs, eval_kwargs = (PIXEL_ENV, dict(split="eval")) if pixels else ({}, {})
     run_grid(args, tasks, methods, base, env_kwargs, eval_kwargs)
     report(Path(args.out))

@@ -34,8 +34,8 @@ class NCHWPixelEncoder(PixelEncoder):
         super().__init__(*args, **kwargs)
         self.convs.to(memory_format=torch.contiguous_format)
 
-    def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.head(self.convs(observations.contiguous()))
+    def trunk(self, observations: torch.Tensor) -> torch.Tensor:
+        return self.convs(observations.contiguous())
 
 
 def variants(env: ImageSpaces, buffer: int) -> dict:

@@ -352,6 +352,7 @@ POLICY_RULES: dict[str, Rule] = {
     "optimizer_class": Subclass(th.optim.Optimizer),
     "optimizer_kwargs": optional(MAPPING),
     "n_critics": POSITIVE_INT,
+    "actor_encoder": OneOf(("tied", "shared")),
     "use_sde": Either((OneOf((False,)),), "False (gSDE is not supported)"),
     "log_std_init": Real(),
     "use_expln": FLAG,

@@ -76,31 +76,64 @@ def test_pixel_observations_use_the_frame_once_buffer():
     assert type(tiny_rapsac(env=TinyImageEnv(channels=3)).replay_buffer).__name__ == "ReplayBuffer"
 
 
-def test_one_encoder_shared_by_actor_and_critic():
-    model = tiny_rapsac()
+@pytest.mark.parametrize("actor_encoder", ["tied", "shared"])
+def test_one_encoder_trunk_shared_by_actor_and_critic(actor_encoder):
+    model = tiny_rapsac(policy_kwargs={**TINY_CNN_KWARGS, "actor_encoder": actor_encoder})
     policy = model.policy
-    assert policy.actor.features_extractor is policy.encoder
     assert policy.critic.features_extractor is policy.encoder
     assert policy.critic_target.features_extractor is policy.encoder_target
+    if actor_encoder == "shared":
+        assert policy.actor.features_extractor is policy.encoder
+    else:  # the released code's: the critic's conv layers (the same tensors), a Linear -> LayerNorm of its own
+        own = policy.actor.features_extractor
+        assert own._critic_encoder[0] is policy.encoder
+        assert isinstance(own.head[1], torch.nn.LayerNorm)
+        assert not {id(p) for p in own.parameters()} & {id(p) for p in policy.encoder.parameters()}
     assert policy.encoder_target is not policy.encoder
     encoder_ids = {id(p) for p in policy.encoder.parameters()}
     actor_opt = {id(p) for g in model.actor.optimizer.param_groups for p in g["params"]}
     critic_opt = {id(p) for g in model.critic.optimizer.param_groups for p in g["params"]}
     assert not encoder_ids & actor_opt, "the actor must not train the encoder"
     assert encoder_ids <= critic_opt, "the critic trains the encoder"
+    assert {id(p) for p in model.actor.parameters()} - encoder_ids == actor_opt, "the actor trains its own"
+    assert not actor_opt & critic_opt
     assert isinstance(model.actor, BoundedActor)
 
 
-def test_actor_step_leaves_encoder_unchanged():
-    model = tiny_rapsac()
+@pytest.mark.parametrize("actor_encoder", ["tied", "shared"])
+def test_actor_step_leaves_encoder_unchanged(actor_encoder):
+    model = tiny_rapsac(policy_kwargs={**TINY_CNN_KWARGS, "actor_encoder": actor_encoder})
     model.learn(40)
     obs = model.replay_buffer.sample(16).observations
-    z = model.policy.extract_features(obs, model.policy.encoder).detach()
-    encoder_before, actor_before = params_of(model.policy.encoder), params_of(model.actor.latent_pi)
+    trunk, z = (t.detach() for t in model.policy.trunk_and_embed(obs))
+    actor_own = [p for p in model.actor.optimizer.param_groups[0]["params"]]
+    encoder_before, critic_before = params_of(model.policy.encoder), params_of(model.critic)
+    actor_before = [p.detach().clone() for p in actor_own]
     logs = defaultdict(list)
-    model._actor_and_alpha_step(z, torch.tensor(0.1), logs)
+    model._actor_and_alpha_step(trunk, z, torch.tensor(0.1), logs)
     assert not changed(encoder_before, model.policy.encoder)
-    assert changed(actor_before, model.actor.latent_pi)
+    assert not changed(critic_before, model.critic)
+    moved = [not torch.equal(a, p) for a, p in zip(actor_before, actor_own)]
+    assert all(moved), "every weight the actor owns moves (its own head's included)"
+
+
+def test_tied_actor_head_reads_the_critics_trunk_and_acts_with_it():
+    """The actor's features are its own head over the critic's trunk, on the acting path (predict) and
+    the training path (one encoder pass) alike; the critic's loss does not reach the actor's head."""
+    model = tiny_rapsac()
+    model.learn(40)
+    policy, obs = model.policy, model.replay_buffer.sample(8).observations
+    own = policy.actor.features_extractor
+    trunk, z = policy.trunk_and_embed(obs)
+    from_pass = policy.actor_features(trunk, z)
+    torch.testing.assert_close(from_pass, own.head(policy.encoder.trunk(obs.float() / 255.0)))
+    torch.testing.assert_close(policy.actor.extract_features(obs, own), from_pass)
+    actions = model.replay_buffer.sample(8).actions
+    model.actor.optimizer.zero_grad(set_to_none=True)
+    model.critic.optimizer.zero_grad(set_to_none=True)
+    sum(q.sum() for q in policy.q_values(policy.critic, z, actions)).backward()
+    assert all(p.grad is None for p in own.parameters())
+    assert all(p.grad is not None for p in policy.encoder.parameters())
 
 
 def test_target_encoder_moves_by_tau_phi():

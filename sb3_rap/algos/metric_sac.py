@@ -50,8 +50,9 @@ class MetricSAC(SAC):
        the auxiliary loss on the same ``z``, stepped by its own Adam (encoder and auxiliary heads).
        Both gradients are taken at the same parameters, so each loss keeps its own Adam
        normalisation, as with the separate updates of Algorithm 1;
-    3. every ``actor_update_interval`` steps: actor on the detached ``z`` against the updated
-       Q-heads, then the entropy coefficient alpha;
+    3. every ``actor_update_interval`` steps: actor on the same pass, detached (its own head over the
+       trunk, or ``z`` itself; the policy's ``actor_encoder``), against the updated Q-heads, then the
+       entropy coefficient alpha;
     4. every ``target_update_interval`` steps: Q-heads soft update with ``tau`` (tau_Q) and the
        target encoder with ``encoder_tau`` (tau_phi).
 
@@ -300,11 +301,11 @@ class MetricSAC(SAC):
             th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
         )
         with self._autocast():
-            z, critic_loss, aux_loss = self._losses(data, ent_coef, logs)
+            trunk, z, critic_loss, aux_loss = self._losses(data, ent_coef, logs)
         self._critic_and_objective_step(critic_loss, aux_loss)
 
         if step % self.actor_update_interval == 0:
-            self._actor_and_alpha_step(z.detach(), ent_coef, logs)
+            self._actor_and_alpha_step(trunk.detach(), z.detach(), ent_coef, logs)
         logs["ent_coef"].append(ent_coef.detach().reshape(()))
 
         if step % self.target_update_interval == 0:
@@ -317,23 +318,26 @@ class MetricSAC(SAC):
 
     def _losses(
         self, data: Any, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
-    ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor | None]:
         """The losses of one batch: one encoder pass with gradient (M augmented copies of s), one target
-        pass without (K copies of s', and s when the objective needs phi_bar(s)).
+        pass without (K copies of s', and s when the objective needs phi_bar(s)). The TD target's next
+        action reads the target pass (phi_bar's trunk through the actor's head, or phi_bar(s')).
 
-        :return: phi(s) of the first copy, the critic loss and the objective's loss (None without an
-            objective)"""
+        :return: the trunk's output and phi(s) of the first copy, the critic loss and the objective's
+            loss (None without an objective)"""
         m, batch_size = self.n_augmentations, data.rewards.shape[0]
         discounts = data.discounts if getattr(data, "discounts", None) is not None else self.gamma
         needs_z_target = self.objective is not None and self.objective.needs_target_embedding
-        z_all = self.policy.embed(self._augmented(data.observations))
+        trunk_all, z_all = self.policy.trunk_and_embed(self._augmented(data.observations))
         with th.no_grad():
             next_obs = self._augmented(data.next_observations)
             target_input = th.cat([next_obs, data.observations]) if needs_z_target else next_obs
-            z_target_all = self.policy.embed(target_input, target=True)
-            z_next_all = z_target_all[: next_obs.shape[0]]
+            trunk_target_all, z_target_all = self.policy.trunk_and_embed(target_input, target=True)
+            n_next = next_obs.shape[0]
+            z_next_all = z_target_all[:n_next]
             # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
-            next_actions, next_log_prob = self.actor.action_log_prob_from_features(z_next_all)
+            next_features = self.policy.actor_features(trunk_target_all[:n_next], z_next_all)
+            next_actions, next_log_prob = self.actor.action_log_prob_from_features(next_features)
             next_q = (
                 self.policy.min_q(self.critic_target, z_next_all, next_actions) - ent_coef * next_log_prob
             )
@@ -347,13 +351,13 @@ class MetricSAC(SAC):
         # mean Q and TD target: the earliest sign of divergence
         logs["q_mean"].append(th.stack([q.detach().mean() for q in q_values]).mean())
         logs["target_q_mean"].append(target_q.detach().float().mean())
-        z = z_all[:batch_size]
+        z, trunk = z_all[:batch_size], trunk_all[:batch_size]
         if self.objective is None:
-            return z, critic_loss, None
+            return trunk, z, critic_loss, None
         batch = MetricBatch(
             z=z,
             z_next=z_next_all[:batch_size],
-            z_target=z_target_all[next_obs.shape[0] :] if needs_z_target else None,
+            z_target=z_target_all[n_next:] if needs_z_target else None,
             actions=data.actions,
             rewards=data.rewards,
             dones=data.dones,
@@ -362,7 +366,7 @@ class MetricSAC(SAC):
         aux_loss, aux_logs = self.objective(batch)
         for key, value in aux_logs.items():
             logs[key].append(value)
-        return z, critic_loss, aux_loss
+        return trunk, z, critic_loss, aux_loss
 
     def _augmented(self, observations: th.Tensor) -> th.Tensor:
         if self.n_augmentations == 1:
@@ -398,10 +402,13 @@ class MetricSAC(SAC):
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
 
     def _actor_and_alpha_step(
-        self, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
+        self, trunk: th.Tensor, z: th.Tensor, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
     ) -> None:
+        """Actor (and alpha) on one batch's detached encoder pass: ``trunk`` and ``z`` = phi(s)."""
         with self._autocast():
-            actions_pi, log_prob = self.actor.action_log_prob_from_features(z)
+            actions_pi, log_prob = self.actor.action_log_prob_from_features(
+                self.policy.actor_features(trunk, z)
+            )
             actor_loss = (ent_coef * log_prob - self.policy.min_q(self.critic, z, actions_pi)).mean()
         self.actor.optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()

@@ -3,6 +3,9 @@
 The SAC-AE / DBC / DrQ / RAP convention: a single encoder phi is shared by actor and critic;
 the critic loss and the auxiliary loss train it, the actor sees detached features. The target
 critic has its own target encoder phi_bar, soft-updated with its own rate (tau_phi).
+``actor_encoder="tied"`` (the released code's wiring, the default) gives the actor its own
+Linear -> LayerNorm head over the critic's trunk (the conv layers), trained by the actor loss;
+``"shared"`` gives the actor the critic's embedding phi(s) itself, detached.
 SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
 extractor), so the wiring is owned here.
 """
@@ -14,12 +17,13 @@ from typing import Any, ClassVar, Iterator
 
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.preprocessing import preprocess_obs
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
-from sb3_rap.nn.encoders import PixelEncoder, VectorEncoder
+from sb3_rap.nn.encoders import PixelEncoder, TiedActorEncoder, VectorEncoder
 from sb3_rap.validation import POLICY_RULES, Rule, check_call
 
 # Table 2: actor log-std bounds.
@@ -88,6 +92,8 @@ class MetricSACPolicy(SACPolicy):
     :param optimizer_kwargs: its keyword arguments (no learning rate); None gives Adam ``fused=True``
         (one kernel per step instead of a loop over tensors: ~6x faster steps on CPU)
     :param n_critics: number of Q-networks (clipped double Q: 2)
+    :param actor_encoder: "tied" (the released code's, default): the actor's own Linear -> LayerNorm head
+        over the critic's trunk, read without gradient; "shared": the critic's embedding, detached
     """
 
     argument_rules: ClassVar[dict[str, Rule]] = POLICY_RULES
@@ -109,9 +115,11 @@ class MetricSACPolicy(SACPolicy):
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
+        actor_encoder: str = "tied",
         **sac_kwargs: Any,
     ) -> None:
         check_call(MetricSACPolicy, self, locals())
+        self.actor_encoder = actor_encoder
         if not normalize_images and issubclass(features_extractor_class, PixelEncoder):
             # SB3's convention (as for its NatureCNN): images taken as they are, float ones included
             features_extractor_kwargs = {**(features_extractor_kwargs or {}), "normalized_image": True}
@@ -142,11 +150,23 @@ class MetricSACPolicy(SACPolicy):
         self.encoder_target.load_state_dict(self.encoder.state_dict())
         self.encoder_target.requires_grad_(False)
 
-        self.actor = self.make_actor(features_extractor=self.encoder)
-        actor_heads = [
-            p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")
-        ]
-        self.actor.optimizer = self.optimizer_class(actor_heads, lr=lr_schedule(1), **self.optimizer_kwargs)
+        if self.actor_encoder == "tied":
+            if not (callable(getattr(self.encoder, "trunk", None)) and hasattr(self.encoder, "head")):
+                raise ValueError(
+                    f"actor_encoder='tied' needs an encoder with a trunk() method and a head module (as "
+                    f"PixelEncoder and VectorEncoder have); {type(self.encoder).__name__} has not. Give it "
+                    "both, or pass actor_encoder='shared' (the actor reads the critic's embedding)."
+                )
+            self.actor = self.make_actor(features_extractor=TiedActorEncoder(self.encoder))
+            actor_parameters = list(self.actor.parameters())  # its head and MLP; the trunk is the critic's
+        else:
+            self.actor = self.make_actor(features_extractor=self.encoder)
+            actor_parameters = [
+                p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")
+            ]
+        self.actor.optimizer = self.optimizer_class(
+            actor_parameters, lr=lr_schedule(1), **self.optimizer_kwargs
+        )
 
         self.critic = self.make_critic(features_extractor=self.encoder)
         # Q-heads and the encoder: the critic loss (and the auxiliary loss) train both
@@ -163,18 +183,38 @@ class MetricSACPolicy(SACPolicy):
         return BoundedActor(**kwargs, log_std_bounds=self.log_std_bounds).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        return {**super()._get_constructor_parameters(), "log_std_bounds": self.log_std_bounds}
+        return {
+            **super()._get_constructor_parameters(),
+            "log_std_bounds": self.log_std_bounds,
+            "actor_encoder": self.actor_encoder,
+        }
 
     def embed(self, observations: th.Tensor, target: bool = False) -> th.Tensor:
         """phi(s), or phi_bar(s) with ``target``. uint8 images are scaled to [0, 1] in one pass straight
         into the encoder's channels-last layout, and in the autocast dtype when autocast is on
         (SB3's ``preprocess_obs`` gives the same values in more passes: cast, divide, relayout)."""
         encoder = self.encoder_target if target else self.encoder
+        return encoder(self._encoder_input(observations))
+
+    def trunk_and_embed(self, observations: th.Tensor, target: bool = False) -> tuple[th.Tensor, th.Tensor]:
+        """The trunk's output h and the embedding z = head(h), of phi (or phi_bar with ``target``)."""
+        encoder = self.encoder_target if target else self.encoder
+        trunk = encoder.trunk(self._encoder_input(observations))
+        return trunk, encoder.head(trunk)
+
+    def actor_features(self, trunk: th.Tensor, z: th.Tensor) -> th.Tensor:
+        """The actor's input from one encoder pass: its own head on the detached trunk output
+        (``actor_encoder="tied"``), or the detached embedding (``"shared"``)."""
+        if self.actor_encoder == "tied":
+            return self.actor.features_extractor.head(trunk.detach())
+        return z.detach()
+
+    def _encoder_input(self, observations: th.Tensor) -> th.Tensor:
         if self.normalize_images and observations.dtype == th.uint8 and observations.dim() == 4:
             device = observations.device.type
             dtype = th.get_autocast_dtype(device) if th.is_autocast_enabled(device) else th.float32
-            return encoder(observations.to(dtype=dtype, memory_format=th.channels_last).div_(255.0))
-        return self.extract_features(observations, encoder)
+            return observations.to(dtype=dtype, memory_format=th.channels_last).div_(255.0)
+        return preprocess_obs(observations, self.observation_space, self.normalize_images)
 
     @staticmethod
     def q_values(critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:

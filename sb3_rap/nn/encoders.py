@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from typing import ClassVar, Sequence
 
 import gymnasium as gym
@@ -79,8 +80,12 @@ class PixelEncoder(BaseFeaturesExtractor):
             nn.Linear(channels * out_h * out_w, features_dim), nn.LayerNorm(features_dim)
         )
 
+    def trunk(self, observations: torch.Tensor) -> torch.Tensor:
+        """The conv stack's flattened output, before ``head`` (what the actor's own head reads)."""
+        return self.convs(observations.contiguous(memory_format=torch.channels_last))
+
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.head(self.convs(observations.contiguous(memory_format=torch.channels_last)))
+        return self.head(self.trunk(observations))
 
 
 class VectorEncoder(BaseFeaturesExtractor):
@@ -110,7 +115,37 @@ class VectorEncoder(BaseFeaturesExtractor):
         layers: list[nn.Module] = [nn.Flatten()]
         for a, b in zip(sizes[:-1], sizes[1:]):
             layers += [nn.Linear(a, b), nn.ReLU()]
-        self.net = nn.Sequential(*layers, nn.Linear(sizes[-1], features_dim), nn.LayerNorm(features_dim))
+        self.body = nn.Sequential(*layers)
+        self.head = nn.Sequential(nn.Linear(sizes[-1], features_dim), nn.LayerNorm(features_dim))
+
+    def trunk(self, observations: torch.Tensor) -> torch.Tensor:
+        """The hidden layers' output, before ``head`` (what the actor's own head reads)."""
+        return self.body(observations.float())
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.net(observations.float())
+        return self.head(self.trunk(observations))
+
+
+class TiedActorEncoder(BaseFeaturesExtractor):
+    """The actor's encoder of the released code (SAC-AE's wiring): the critic's trunk (its conv layers,
+    tied, i.e. the same weights) read without gradient, then a Linear -> LayerNorm head of its own that
+    the actor loss trains. Only the critic and the auxiliary loss train the trunk.
+
+    The trunk is held by reference, not as a submodule: its parameters stay the critic's (one copy in
+    ``state_dict``, none in the actor's optimiser).
+
+    :param encoder: the critic's encoder (``PixelEncoder`` or ``VectorEncoder``)
+    """
+
+    def __init__(self, encoder: PixelEncoder | VectorEncoder) -> None:
+        super().__init__(encoder._observation_space, encoder.features_dim)
+        self._critic_encoder = (encoder,)
+        self.head = copy.deepcopy(encoder.head)
+        for module in self.head.modules():
+            if isinstance(module, (nn.Linear, nn.LayerNorm)):
+                module.reset_parameters()
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            features = self._critic_encoder[0].trunk(observations)
+        return self.head(features)
