@@ -106,7 +106,7 @@ def main() -> None:
                 objective, distance = make_objective(name, k)
                 if observation == "vector":
                     table = torch.eye(N_STATES)
-                    observe = lambda states, rng: table[states]  # noqa: E731
+                    observe = lambda states, rng, table=table: table[states]
                 else:
                     observe = render
                 train_metric_encoder(mdp, encoder, objective, observe, steps=args.steps, seed=seed)

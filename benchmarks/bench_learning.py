@@ -248,18 +248,22 @@ def report(out: Path) -> None:
         methods = list(dict.fromkeys(r["method"] for r in task_runs))
         scores = {m: np.array([r["final"] for r in task_runs if r["method"] == m])[:, None] for m in methods}
         # median over runs (rliable's aggregate_median is the median over tasks of the run means), IQM
-        agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])  # noqa: E731
+        agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])
         points, intervals = library.get_interval_estimates(
             scores, agg, reps=2000, random_state=np.random.RandomState(0)
         )
         ref = refs.get(task, {})
         seeds = sorted({r["seed"] for r in task_runs})
         lines += [
-            f"## {task} ({task_runs[0]['steps']} steps, seeds {seeds[0]}-{seeds[-1]}; random policy "
-            f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})",
+            (
+                f"## {task} ({task_runs[0]['steps']} steps, seeds {seeds[0]}-{seeds[-1]}; random policy "
+                f"{ref.get('random', float('nan')):.1f}, best constant action {ref.get('best_constant', float('nan')):.1f})"
+            ),
             "",
-            "Diagnostics: medians over seeds at the last evaluation, of phi(s) on a replay batch of 256 "
-            "(SB3's SAC has no encoder: its flattened observation).",
+            (
+                "Diagnostics: medians over seeds at the last evaluation, of phi(s) on a replay batch of 256 "
+                "(SB3's SAC has no encoder: its flattened observation)."
+            ),
             "",
             "| method | final returns (per seed, in seed order) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
             "| --- | --- | --- | --- | --- | --- | --- |",

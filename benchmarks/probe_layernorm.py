@@ -15,10 +15,10 @@ import json
 
 import gymnasium as gym
 import torch as th
-from bench_learning import PIXEL_ENV, PIXEL_KWARGS, evaluate, make_model
 from stable_baselines3.common.callbacks import BaseCallback
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from bench_learning import PIXEL_ENV, PIXEL_KWARGS, evaluate, make_model
 from sb3_rap.nn.collapse import collapse_diagnostics
 
 TASK = "PixelPendulum-natural-v0"

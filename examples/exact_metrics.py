@@ -18,11 +18,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
 
-from sb3_rap.metrics import (  # noqa: E402
+from sb3_rap.metrics import (
     bisimulation_metric,
     chain_world,
     compare_to_exact,
@@ -33,7 +33,7 @@ from sb3_rap.metrics import (  # noqa: E402
     shift_mico_metric,
     train_rap_encoder,
 )
-from sb3_rap.nn.distances import rap_distance  # noqa: E402
+from sb3_rap.nn.distances import rap_distance
 
 
 def bound_report(name: str, d: np.ndarray, gap: np.ndarray) -> str:
@@ -63,7 +63,7 @@ def plot(matrices: dict[str, np.ndarray], size: int, path: Path) -> None:
     for ax, (title, d) in zip(axes, matrices.items()):
         im = ax.imshow(d, cmap="viridis", interpolation="nearest", vmin=0.0, vmax=vmax)
         ax.set_title(title, fontsize=11)
-        ax.set_xlabel("state j (row * %d + col)" % size)
+        ax.set_xlabel(f"state j (row * {size} + col)")
         ax.set_ylabel("state i")
         ticks = np.arange(0, size * size, size)
         ax.set_xticks(ticks)

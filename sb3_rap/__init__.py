@@ -3,4 +3,4 @@
 from sb3_rap.algos import DBCSAC, RAPSAC, DrQSAC, MetricSAC, MICoSAC, PixelSAC
 
 __version__ = "0.1.0"
-__all__ = ["MetricSAC", "RAPSAC", "MICoSAC", "DBCSAC", "DrQSAC", "PixelSAC", "__version__"]
+__all__ = ["DBCSAC", "RAPSAC", "DrQSAC", "MICoSAC", "MetricSAC", "PixelSAC", "__version__"]

@@ -236,7 +236,7 @@ def _check_frame_stack_space(observation_space: spaces.Space, frame_channels: in
     """The number of stacked frames of a channel-first frame-stacked image space, or a ValueError
     that says which buffer to use instead."""
     if isinstance(observation_space, spaces.Dict):
-        raise ValueError(
+        raise ValueError(  # noqa: TRY004 - the documented error for an unsupported space, as below
             "FrameStackReplayBuffer needs a Box image observation space; use SB3's DictReplayBuffer for Dict spaces."
         )
     if not is_image_space(observation_space, check_channels=False):

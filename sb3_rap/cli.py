@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import argparse
 import functools
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from sb3_rap.algos.registry import ALGORITHMS
 from sb3_rap.experiments.demo import DEMO_ENV
 from sb3_rap.validation import POSITIVE_INT, RUNNER_RULES, Rule, check_arguments
-
 
 Command = Callable[[argparse.Namespace], object]
 

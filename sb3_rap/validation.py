@@ -552,7 +552,7 @@ _DICT_HELP = (
 def check_observation_space(owner: str, space: spaces.Space) -> None:
     """:raises ValueError: for a Dict or Tuple observation space, saying what to do instead"""
     if isinstance(space, (spaces.Dict, spaces.Tuple)):
-        raise ValueError(
+        raise ValueError(  # noqa: TRY004 - the documented error for an unsupported space
             f"{owner} does not support {type(space).__name__} observation spaces ({space}): {_DICT_HELP}."
         )
 

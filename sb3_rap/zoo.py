@@ -114,8 +114,8 @@ def train_argv(argv: list[str]) -> list[str]:
     :return: rl_zoo3's ``train`` command line (see the module docstring)
     :raises sb3_rap.experiments.validation.ConfigError: for a bad config section, ``--env-kwargs`` or
         ``--hyperparams`` (checked as the section's overrides)"""
-    from sb3_rap.experiments.config import ConfigError, check_env_kwargs, config_path, resolve_hyperparams
     from sb3_rap.algos.registry import ALGORITHMS
+    from sb3_rap.experiments.config import ConfigError, check_env_kwargs, config_path, resolve_hyperparams
     from sb3_rap.validation import POSITIVE_INT, check_arguments
 
     known, rest = _parser().parse_known_args(argv)

@@ -22,7 +22,7 @@ class TinyImageEnv(gym.Env):
     Reward is minus the distance to the centre, so it is learnable; episodes truncate at ``horizon``.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012 - as gymnasium.Env declares it
 
     def __init__(self, size: int = 16, channels: int = 9, horizon: int = 20, reward_fn=None):
         self.observation_space = gym.spaces.Box(0, 255, (channels, size, size), np.uint8)

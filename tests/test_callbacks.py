@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import TinyImageEnv
-from peers_helpers import tiny_kwargs
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 
+from conftest import TinyImageEnv
+from peers_helpers import tiny_kwargs
 from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MICoSAC, PixelSAC
 from sb3_rap.callbacks import (
     DistractionEvalCallback,
@@ -22,9 +22,9 @@ from sb3_rap.callbacks import (
     load_checkpoint,
 )
 from sb3_rap.callbacks.checkpoint import save_checkpoint
-from sb3_rap.objectives.base import bound_violation_rate
 from sb3_rap.files import read_jsonl, write_json
 from sb3_rap.nn.distances import mico_distance, rap_distance
+from sb3_rap.objectives.base import bound_violation_rate
 
 HORIZON = 10
 

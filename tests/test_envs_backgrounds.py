@@ -153,7 +153,7 @@ def test_dmc_env_uses_a_user_folder(footage_dir):
 
 
 def test_opencv_doc_clips_join_the_packaged_footage(tmp_path, monkeypatch):
-    import sb3_rap.envs.videos as videos
+    from sb3_rap.envs import videos
 
     write_video(tmp_path / "examples" / "data" / "vtest.avi")
     write_sequence(tmp_path / "examples" / "data" / "images")  # sample images are not a clip

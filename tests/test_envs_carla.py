@@ -12,9 +12,9 @@ import types
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from conftest import check_env_strictly
 from sb3_rap.envs.carla import WEATHERS, CarlaEnv, CarlaUnavailableError
 
 

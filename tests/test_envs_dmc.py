@@ -9,9 +9,9 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from conftest import check_env_strictly
 from sb3_rap.envs.backgrounds import BACKGROUNDS, background_mask
 from sb3_rap.envs.dmc import ACTION_REPEAT, PAPER_TASKS, DMCEnv
 from sb3_rap.envs.registration import dmc_id

@@ -9,9 +9,9 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from conftest import check_env_strictly
 
 pytestmark = pytest.mark.slow
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import check_env_strictly
 from gymnasium.envs.classic_control.pendulum import PendulumEnv
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from conftest import check_env_strictly
 from sb3_rap.envs.backgrounds import background_mask
 from sb3_rap.envs.pendulum import PIVOT, ROD, draw_pendulum
 

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from conftest import check_env_strictly
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from conftest import check_env_strictly
 from sb3_rap.envs.registration import ROBOSUITE_TASKS, robosuite_id
 from sb3_rap.envs.robosuite_randomization import SceneRandomizer
 from sb3_rap.envs.splits import distraction_rng

@@ -4,6 +4,7 @@ runs, resume after a kill, reports, plots and t-SNE on real pixel DMC runs."""
 from __future__ import annotations
 
 import functools
+from typing import ClassVar
 
 import numpy as np
 import pandas as pd
@@ -12,15 +13,15 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_rap import PixelSAC
-from sb3_rap.files import read_json, read_jsonl
 from sb3_rap.cli import main
+from sb3_rap.experiments import runner
 from sb3_rap.experiments.config import ConfigError, parse_assignments, resolve_hyperparams
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import load_evaluations
-from sb3_rap.experiments import runner
 from sb3_rap.experiments.runner import run_grid
 from sb3_rap.experiments.spec import RunOptions, expand_grid, parse_sweep
 from sb3_rap.experiments.tsne import Latents, plot_tsne, tsne
+from sb3_rap.files import read_json, read_jsonl
 
 TASK = "DMC-cartpole-swingup-natural-v0"  # action repeat 8: one episode is 125 agent steps
 TINY = {
@@ -43,13 +44,17 @@ def write_config(folder, text: str) -> None:
     [
         (
             "  learning_rat: 0.1",
-            r"rapsac.yml: DMC-cartpole-swingup-natural-v0: unknown key 'learning_rat' for RAPSAC\. "
-            r"Did you mean 'learning_rate'\?",
+            (
+                r"rapsac.yml: DMC-cartpole-swingup-natural-v0: unknown key 'learning_rat' for RAPSAC\. "
+                r"Did you mean 'learning_rate'\?"
+            ),
         ),
         (
             "  learning_rate: 5e-4",
-            r"rapsac.yml: DMC-cartpole-swingup-natural-v0: 'learning_rate' must be float .*"
-            r"YAML reads 5e-4 as a string",
+            (
+                r"rapsac.yml: DMC-cartpole-swingup-natural-v0: 'learning_rate' must be float .*"
+                r"YAML reads 5e-4 as a string"
+            ),
         ),
         (
             "  batch_size: [128]",
@@ -285,7 +290,7 @@ def test_a_killed_run_resumes_from_its_checkpoint_with_its_options_to_the_same_t
 class Probe(BaseCallback):
     """At ``step`` of seed 1: what status.json, index.csv and a report of the grid say while it runs."""
 
-    seen: dict = {}
+    seen: ClassVar[dict] = {}
 
     def __init__(self, out, step: int) -> None:
         super().__init__()
@@ -308,7 +313,7 @@ def test_status_and_index_follow_a_running_grid_and_report_on_what_is_done(tmp_p
     specs = expand_grid(["pixelsac"], [TASK], [0, 1], overrides=TINY, timesteps=100)
     options = RunOptions(eval_freq=100, eval_episodes=1, threads=1, status_interval=0)
     Probe.seen.clear()
-    probe_seed_1 = lambda spec: [Probe(tmp_path, 80)] if spec.seed == 1 else []  # noqa: E731
+    probe_seed_1 = lambda spec: [Probe(tmp_path, 80)] if spec.seed == 1 else []
     run_grid(specs, options, tmp_path, extra_callbacks=probe_seed_1)
     status, index, report = Probe.seen["status"], Probe.seen["index"], Probe.seen["report"]
     assert status["status"] == "running" and status["agent_steps"] == 79  # at the end of the last rollout

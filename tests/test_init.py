@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import TinyImageEnv
-from peers_helpers import ALGOS, tiny_kwargs
 from torch import nn
 
+from conftest import TinyImageEnv
+from peers_helpers import ALGOS, tiny_kwargs
 from sb3_rap.nn.init import initialise, orthogonal_init
 
 

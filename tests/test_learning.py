@@ -73,7 +73,7 @@ def test_rapsac_short_run_from_pixels_on_distracted_dmc(tmp_path):
         assert math.isfinite(model.logger.name_to_value[key]), key
     model.save(tmp_path / "rapsac_cartpole")
     eval_env = Monitor(gym.make("DMC-cartpole-swingup-natural-v0", split="eval", **kwargs))
-    mean, std = evaluate_policy(
+    mean, _std = evaluate_policy(
         RAPSAC.load(tmp_path / "rapsac_cartpole", device="cpu"), eval_env, n_eval_episodes=1
     )
     assert math.isfinite(mean) and 0.0 <= mean <= 1000.0

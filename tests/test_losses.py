@@ -254,7 +254,7 @@ def test_reward_scale_std_divides_the_rap_target_rewards_by_their_running_std(mo
     var = batch.rewards.var()
     assert scaled.reward_var.item() == pytest.approx(var.item())
     # the same loss as the plain objective on rewards divided by the std, its reward std divided too
-    mu_r, s_r = plain.reward_head(batch.z)
+    _mu_r, s_r = plain.reward_head(batch.z)
     std = var.sqrt()
     d = plain.distance(batch.z, batch.z[perm])
     d_next = plain._next_state_distance(batch, perm, *plain.dynamics_head(batch.z, batch.actions))

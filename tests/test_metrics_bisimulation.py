@@ -67,7 +67,7 @@ def clone_state(mdp: FiniteMDP, k: int) -> FiniteMDP:
     P = np.concatenate([mdp.P, mdp.P[k : k + 1]], axis=0)
     P = np.concatenate([P, P[:, :, k : k + 1] / 2], axis=2)
     P[:, :, k] /= 2
-    grow = lambda x: np.concatenate([x, x[k : k + 1]], axis=0)  # noqa: E731
+    grow = lambda x: np.concatenate([x, x[k : k + 1]], axis=0)
     assert P.shape == (n + 1, mdp.n_actions, n + 1)
     return FiniteMDP(P, grow(mdp.R), grow(mdp.pi), mdp.gamma)
 

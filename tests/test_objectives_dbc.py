@@ -8,7 +8,7 @@ import pytest
 import torch
 from torch import nn
 
-import sb3_rap.objectives.dbc as dbc
+from sb3_rap.objectives import dbc
 from sb3_rap.objectives.base import MetricBatch
 from sb3_rap.objectives.dbc import DBCObjective
 

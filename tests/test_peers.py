@@ -4,17 +4,11 @@ from __future__ import annotations
 
 import inspect
 
-import inspect
-
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 from gymnasium.wrappers import TransformReward
-
-from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MetricSAC, MICoSAC, PixelSAC
-from sb3_rap.objectives.dbc import DBCObjective
-from sb3_rap.objectives.mico import MICoObjective
 
 from peers_helpers import (
     ALGOS,
@@ -23,6 +17,9 @@ from peers_helpers import (
     make_pixel_cartpole,
     tiny_kwargs,
 )
+from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MetricSAC, MICoSAC, PixelSAC
+from sb3_rap.objectives.dbc import DBCObjective
+from sb3_rap.objectives.mico import MICoObjective
 
 # The only methods a peer may define: its objective factory, its augmentation, its constructor.
 ALLOWED_METHODS = {"__init__", "_make_objective", "_augment"}

@@ -6,10 +6,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from peers_helpers import make_pendulum, make_pixel_cartpole, tiny_kwargs
 from sb3_rap import DrQSAC
 from sb3_rap.nn.augment import random_shift, shift
-
-from peers_helpers import make_pendulum, make_pixel_cartpole, tiny_kwargs
 
 IMAGE = torch.arange(16, dtype=torch.uint8).reshape(1, 1, 4, 4)
 # [[ 0,  1,  2,  3],

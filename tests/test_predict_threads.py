@@ -4,7 +4,6 @@ import numpy as np
 import torch
 
 from conftest import TINY_CNN_KWARGS, TinyImageEnv
-
 from sb3_rap import RAPSAC
 
 

@@ -1,16 +1,16 @@
 """RAPSAC structure, SB3 behaviour (save/load, logging, callbacks) and bad input."""
 
-from collections import defaultdict
 import math
+from collections import defaultdict
 
 import numpy as np
 import pytest
 import torch
-from conftest import TINY_CNN_KWARGS, TinyImageEnv
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 
+from conftest import TINY_CNN_KWARGS, TinyImageEnv
 from sb3_rap import RAPSAC
 from sb3_rap.algos.policies import BoundedActor
 from sb3_rap.objectives.rap import RAPObjective

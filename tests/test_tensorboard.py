@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import pytest
-from conftest import TINY_CNN_KWARGS, TinyImageEnv
 
-from sb3_rap import PixelSAC, RAPSAC
+from conftest import TINY_CNN_KWARGS, TinyImageEnv
+from sb3_rap import RAPSAC, PixelSAC
 
 
 @pytest.mark.parametrize("algo", [RAPSAC, PixelSAC])

@@ -8,9 +8,9 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import TINY_CNN_KWARGS, TinyImageEnv
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from conftest import TINY_CNN_KWARGS, TinyImageEnv
 from sb3_rap import DBCSAC, RAPSAC, DrQSAC, MICoSAC, PixelSAC, validation
 from sb3_rap.cli import main as cli
 from sb3_rap.envs.backgrounds import BACKGROUNDS

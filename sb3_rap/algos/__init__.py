@@ -8,16 +8,16 @@ from sb3_rap.algos.rapsac import RAPSAC
 from sb3_rap.algos.registry import ALGORITHMS, Algorithm, register
 
 __all__ = [
-    "MetricSAC",
-    "MetricSACPolicy",
+    "ALGORITHMS",
+    "DBCSAC",
+    "RAPSAC",
+    "Algorithm",
+    "DrQSAC",
+    "MICoSAC",
     "MetricCnnPolicy",
     "MetricMlpPolicy",
-    "RAPSAC",
-    "MICoSAC",
-    "DBCSAC",
-    "DrQSAC",
+    "MetricSAC",
+    "MetricSACPolicy",
     "PixelSAC",
-    "ALGORITHMS",
-    "Algorithm",
     "register",
 ]

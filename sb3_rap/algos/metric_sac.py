@@ -253,7 +253,7 @@ class MetricSAC(SAC):
             state_dicts.append("objective_optimizer")
         return state_dicts, variables
 
-    def learn(
+    def learn(  # noqa: PYI019 - typing.Self is Python 3.11+ (python_requires >=3.10)
         self: SelfMetricSAC,
         total_timesteps: int,
         callback: MaybeCallback = None,
@@ -422,7 +422,7 @@ class MetricSAC(SAC):
 
 def _check_action_space(algo: str, action_space: spaces.Space) -> None:
     if not isinstance(action_space, spaces.Box):
-        raise ValueError(
+        raise ValueError(  # noqa: TRY004 - the documented, tested error for an unsupported space
             f"{algo} needs a continuous action space (gymnasium.spaces.Box), got {action_space}. "
             f"SAC-family algorithms cannot act in discrete spaces: use a continuous-action version of the "
             f"environment, or a discrete-action algorithm such as DQN or PPO."

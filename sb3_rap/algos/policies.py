@@ -10,7 +10,8 @@ extractor), so the wiring is owned here.
 from __future__ import annotations
 
 import contextlib
-from typing import Any, ClassVar, Iterator
+from collections.abc import Iterator
+from typing import Any, ClassVar
 
 import torch as th
 from gymnasium import spaces

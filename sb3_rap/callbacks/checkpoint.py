@@ -21,8 +21,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import GymEnv
 
-from sb3_rap.files import atomic_write, read_json, write_json
 from sb3_rap.callbacks.schedule import StepSchedule
+from sb3_rap.files import atomic_write, read_json, write_json
 
 POINTER = "latest.json"
 

@@ -11,8 +11,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from sb3_rap.files import append_jsonl, atomic_write, read_jsonl
 from sb3_rap.callbacks.schedule import StepSchedule
+from sb3_rap.files import append_jsonl, atomic_write, read_jsonl
 
 
 def env_attr(env: gym.Env | VecEnv, name: str, default: Any) -> Any:

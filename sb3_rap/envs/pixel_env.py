@@ -19,7 +19,7 @@ class PixelEnv(gym.Env):
     A subclass calls :meth:`_set_up` in its ``__init__`` and :meth:`_reseed` at the start of ``reset``.
     """
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"]}  # noqa: RUF012 - as gymnasium.Env declares it
 
     def _set_up(
         self,

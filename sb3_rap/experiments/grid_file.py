@@ -92,7 +92,9 @@ def grid_specs(grid: dict[str, Any]) -> list[RunSpec]:
     :raises ValueError: for an overrides file that is not a mapping, or a bad run (see ``expand_grid``)"""
     overrides = read_yaml(grid["overrides"]) if grid["overrides"] else {}
     if not isinstance(overrides, dict):
-        raise ValueError(f"{grid['overrides']}: expected a mapping of hyperparameters to override")
+        raise ValueError(  # noqa: TRY004 - a file's content, the documented error
+            f"{grid['overrides']}: expected a mapping of hyperparameters to override"
+        )
     overrides = merge(overrides, parse_assignments(grid["set"]))
     sources = [grid["overrides"], grid["set"] and "--set", grid["sweep"] and "--sweep"]
     return expand_grid(

@@ -138,8 +138,10 @@ def write_report(out: str | Path, reps: int = 2000, seed: int = 0) -> dict[str, 
     frames = ", ".join(f"{t}: {int(f)}" for t, f in table.groupby("task")["env_frames"].max().items())
     text = [
         f"# Results of {out.name}\n",
-        f"Final evaluation return (mean ± std over runs of each run's last evaluation on the eval split; "
-        f"environment frames {frames}):\n",
+        (
+            f"Final evaluation return (mean ± std over runs of each run's last evaluation on the eval split; "
+            f"environment frames {frames}):\n"
+        ),
         markdown(layout),
         f"\nInterquartile mean of the final returns, 95% stratified bootstrap interval ({reps} resamples):\n",
         markdown(iqm.assign(method=iqm["method"].map(display_name)).set_index("task").round(2)),

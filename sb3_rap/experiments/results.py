@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from sb3_rap.files import atomic_write, read_jsonl
 from sb3_rap.experiments.layout import INDEX, run_folders
+from sb3_rap.files import atomic_write, read_jsonl
 
 INDEX_COLUMNS = [
     "run_id",

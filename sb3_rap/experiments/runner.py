@@ -15,8 +15,8 @@ from tqdm.auto import tqdm
 
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import write_index
-from sb3_rap.experiments.spec import RunOptions, RunSpec
 from sb3_rap.experiments.run_config import resume_conflict
+from sb3_rap.experiments.spec import RunOptions, RunSpec
 from sb3_rap.experiments.status import initial_status, record_failure
 from sb3_rap.experiments.training import ExtraCallbacks, train_run
 
@@ -105,7 +105,7 @@ def _run_pool(
         for future in as_completed(futures):
             try:
                 yield future.result()
-            except Exception as exc:  # the worker process died (killed, out of memory)
+            except Exception as exc:  # noqa: BLE001 - the worker process died (killed, out of memory)
                 yield _crashed(futures[future], run_kwargs["out"], exc)
 
 

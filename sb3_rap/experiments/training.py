@@ -122,7 +122,7 @@ def train_run(
             agent_steps=int(model.num_timesteps),
             final_mean=evaluations[-1]["mean"] if evaluations else None,
         )
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a failed run is recorded in its status, the grid goes on
         status = record_failure(folder, status, exc, traceback.format_exc())
     finally:
         for env in envs:

@@ -70,7 +70,7 @@ def _resolve(function: Callable, name: str, annotation: Any) -> Any:
     holder = types.SimpleNamespace(__annotations__={name: annotation})
     try:
         return typing.get_type_hints(holder, globalns=getattr(function, "__globals__", {}))[name]
-    except Exception:  # an alias the module does not import at run time (e.g. SB3's GymEnv): unchecked
+    except Exception:  # noqa: BLE001 - an alias not imported at run time (e.g. SB3's GymEnv): unchecked
         return Any
 
 

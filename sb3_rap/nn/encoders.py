@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from typing import ClassVar, Sequence
+from collections.abc import Sequence
+from itertools import pairwise
+from typing import ClassVar
 
 import gymnasium as gym
 import torch
@@ -108,7 +110,7 @@ class VectorEncoder(BaseFeaturesExtractor):
         super().__init__(observation_space, features_dim)
         sizes = [get_flattened_obs_dim(observation_space), *hidden]
         layers: list[nn.Module] = [nn.Flatten()]
-        for a, b in zip(sizes[:-1], sizes[1:]):
+        for a, b in pairwise(sizes):
             layers += [nn.Linear(a, b), nn.ReLU()]
         self.net = nn.Sequential(*layers, nn.Linear(sizes[-1], features_dim), nn.LayerNorm(features_dim))
 
