@@ -191,10 +191,12 @@ class FrameStackReplayBuffer(ReplayBuffer):
         capacity = len(self.frames)
         obs = self.frames[self.obs_frames[batch_inds, env_indices] % capacity].reshape(stacked)
         next_obs = self.frames[self.next_obs_frames[batch_inds, env_indices] % capacity].reshape(stacked)
+        obs, next_obs = self._normalize_obs(obs, env), self._normalize_obs(next_obs, env)
+        assert isinstance(obs, np.ndarray) and isinstance(next_obs, np.ndarray)  # a Box space's
         data = (
-            self._normalize_obs(obs, env),
+            obs,
             self.actions[batch_inds, env_indices, :],
-            self._normalize_obs(next_obs, env),
+            next_obs,
             # Only dones that are not due to timeouts (timeouts stay zero without timeout handling)
             (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(
                 -1, 1
@@ -246,6 +248,7 @@ def _check_frame_stack_space(observation_space: spaces.Space, frame_channels: in
         )
     if frame_channels < 1:
         raise ValueError(f"frame_channels must be >= 1, got {frame_channels}")
+    assert isinstance(observation_space, spaces.Box)  # is_image_space checked it
     channels, _, width = observation_space.shape
     if width % frame_channels == 0 and width < channels:
         raise ValueError(

@@ -2,21 +2,22 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any
 
 
-def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> None:
+def atomic_write(path: str | Path, write: Callable[[io.BufferedWriter], object]) -> None:
     """Write ``path`` so that it holds either its old or its whole new content: ``write`` fills a
     temporary file in the same folder, which is flushed to disk and then moved over ``path``
     with ``os.replace``.
 
     :param path: the file
-    :param write: writes the content into the binary file object it is given
+    :param write: writes the content into the binary file object it is given (its return value is unused)
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -14,9 +14,9 @@ import difflib
 import inspect
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -33,7 +33,10 @@ from sb3_rap.objectives.rap import NEXT_STATE_DISTANCES, NEXT_STATE_ENCODERS, RE
 class Rule:
     """A set of allowed values: ``accepts(value)``, and ``description`` for error messages."""
 
-    description: str
+    if TYPE_CHECKING:  # a field, a class attribute or a property of each rule
+
+        @property
+        def description(self) -> str: ...
 
     def accepts(self, value: Any) -> bool:
         raise NotImplementedError
@@ -275,7 +278,8 @@ PORT = Int(1, 65535)
 # ------------------------------------------------------------------ algorithms (MetricSAC and its peers)
 ALGORITHM_RULES: dict[str, Rule] = {
     "learning_rate": Either(
-        (POSITIVE, Instance(Callable, "a schedule")),
+        # collections.abc.Callable is an ABC at run time; typeshed gives it as typing's special form
+        (POSITIVE, Instance(Callable, "a schedule")),  # type: ignore[arg-type]
         "a finite number > 0 or a schedule (a callable of the remaining progress)",
     ),
     "buffer_size": POSITIVE_INT,
@@ -472,6 +476,13 @@ def check_arguments(
             )
 
 
+def as_pair(bounds: Sequence[float]) -> tuple[float, float]:
+    """:param bounds: a ``(low, high)`` argument that its rule has checked, a list (from a config) included
+    :return: it as a tuple"""
+    low, high = bounds
+    return low, high
+
+
 def keyword_defaults(factory: Callable) -> dict[str, Any]:
     """Keyword defaults, read where they are stated.
 
@@ -482,7 +493,7 @@ def keyword_defaults(factory: Callable) -> dict[str, Any]:
     return {p.name: p.default for p in parameters if p.default is not p.empty}
 
 
-def check_call(klass: type, instance: object, values: Mapping[str, Any]) -> None:
+def check_call(klass: type[Any], instance: object, values: Mapping[str, Any]) -> None:
     """The first line of an ``__init__`` (``check_call(Klass, self, locals())``): its arguments against
     ``Klass.argument_rules``, and the keywords it passes on (its ``**kwargs``) against the ``__init__``s
     that take them, both errors naming the class of ``instance`` (the one the user called).

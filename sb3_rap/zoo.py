@@ -79,14 +79,21 @@ def parse_kwargs(items: list[str] | None, option: str) -> dict[str, Any]:
 
 def _value(node: ast.expr) -> Any:
     """A literal, where a mapping may also be written ``dict(key=value, ...)`` as rl_zoo3 users do."""
-    is_dict_call = isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict"
-    if is_dict_call and not node.args:
+    if (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id == "dict"
+        and not node.args
+    ):
         return {keyword.arg: _value(keyword.value) for keyword in node.keywords}
     if isinstance(node, (ast.List, ast.Tuple)):
         items = [_value(item) for item in node.elts]
         return items if isinstance(node, ast.List) else tuple(items)
     if isinstance(node, ast.Dict):
-        return {ast.literal_eval(key): _value(value) for key, value in zip(node.keys, node.values)}
+        keys = [key for key in node.keys if key is not None]
+        if len(keys) < len(node.keys):  # a ``**mapping`` entry, as literal_eval finds
+            raise ValueError(f"malformed node or string: {ast.unparse(node)}")
+        return {ast.literal_eval(key): _value(value) for key, value in zip(keys, node.values)}
     return ast.literal_eval(node)
 
 

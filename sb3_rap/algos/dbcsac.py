@@ -9,7 +9,7 @@ from stable_baselines3.common.type_aliases import GymEnv
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.objectives.dbc import DBCObjective
-from sb3_rap.validation import DBCSAC_RULES, Rule, check_call, keyword_defaults
+from sb3_rap.validation import DBCSAC_RULES, Rule, as_pair, check_call, keyword_defaults
 
 DBC_DEFAULTS = keyword_defaults(DBCObjective)
 
@@ -59,7 +59,7 @@ class DBCSAC(MetricSAC):
         self.bisim_coef = bisim_coef
         self.dynamics_coef = dynamics_coef
         self.reward_coef = reward_coef
-        self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
+        self.dynamics_sigma_bounds = as_pair(dynamics_sigma_bounds)
         self.head_hidden = head_hidden
         self.per_dimension = per_dimension
         if _init_setup_model:

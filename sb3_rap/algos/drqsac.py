@@ -45,7 +45,7 @@ class DrQSAC(MetricSAC):
         check_call(DrQSAC, self, locals())
         super().__init__(policy, env, _init_setup_model=False, **kwargs)
         space = getattr(self, "observation_space", None)  # none yet when load() builds the model without env
-        shape = space.shape if space is not None else ()
+        shape: tuple[int, ...] = space.shape if space is not None else ()
         if len(shape) == 3 and image_pad >= min(shape[1:]):  # a shift by the whole image leaves no content
             raise ValueError(
                 f"{type(self).__name__}: image_pad must be an integer in [0, {min(shape[1:]) - 1}] for "

@@ -23,7 +23,7 @@ from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update
 
-from sb3_rap.algos.policies import MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
+from sb3_rap.algos.policies import BoundedActor, MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.buffers import FrameStackReplayBuffer
 from sb3_rap.nn.init import initialise
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
@@ -102,6 +102,7 @@ class MetricSAC(SAC):
     }
     argument_rules: ClassVar[dict[str, Rule]] = ALGORITHM_RULES
     policy: MetricSACPolicy
+    actor: BoundedActor
     objective: AuxiliaryObjective | None
     objective_optimizer: th.optim.Optimizer | None
 
@@ -201,6 +202,7 @@ class MetricSAC(SAC):
         # the targets start as copies of the re-initialised online networks (encoder included)
         self.policy.critic_target.load_state_dict(self.policy.critic.state_dict())
         if self.ent_coef_optimizer is not None:
+            assert self.log_ent_coef is not None  # SB3 makes that optimiser for it
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.ent_coef_learning_rate)
         self.objective = self._make_objective()
         if self.objective is not None:
@@ -211,7 +213,8 @@ class MetricSAC(SAC):
             # Algorithm 1 step 8 (and steps 6-7): its own Adam over the encoder and the heads, beside the
             # critic's Adam over Q-heads and encoder (Table 2's encoder rate equals the Q-networks', so both take
             # learning_rate); with aux_update="joint" the heads only (the critic's Adam steps the encoder)
-            self.objective_optimizer = self.policy.optimizer_class(
+            # (type[Optimizer] has no lr, which every optimiser class takes: as in MetricSACPolicy._build)
+            self.objective_optimizer = self.policy.optimizer_class(  # type: ignore[call-arg]
                 self._objective_parameters(), lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
             )
 
@@ -228,6 +231,7 @@ class MetricSAC(SAC):
         return (
             self.n_steps == 1
             and not self.optimize_memory_usage
+            and isinstance(space, spaces.Box)  # as is_image_space checks
             and is_image_space(space, check_channels=False)
             and space.shape[0] % channels == 0
             and space.shape[0] // channels >= 2
@@ -243,6 +247,7 @@ class MetricSAC(SAC):
 
     @property
     def action_dim(self) -> int:
+        assert self.action_space.shape is not None  # a Box (_check_action_space)
         return int(np.prod(self.action_space.shape))
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
@@ -343,6 +348,7 @@ class MetricSAC(SAC):
         target_q = target_q.repeat(m, 1)
         q_values = self.policy.q_values(self.critic, z_all, data.actions.repeat(m, 1))
         critic_loss = sum(loss_fn(q, target_q) for q in q_values)
+        assert isinstance(critic_loss, th.Tensor)  # one critic at least
         logs["critic_loss"].append(critic_loss.detach())
         # mean Q and TD target: the earliest sign of divergence
         logs["q_mean"].append(th.stack([q.detach().mean() for q in q_values]).mean())
@@ -377,6 +383,7 @@ class MetricSAC(SAC):
         of the sum through the critic's optimiser (and the heads')."""
         separate = aux_loss is not None and self.aux_update == "separate"
         if separate:
+            assert aux_loss is not None  # as separate says
             aux_params = self._objective_parameters()
             aux_grads = th.autograd.grad(aux_loss, aux_params, retain_graph=True, allow_unused=True)
         if self.objective_optimizer is not None:
@@ -409,6 +416,7 @@ class MetricSAC(SAC):
         logs["actor_loss"].append(actor_loss.detach())
 
         if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+            assert isinstance(self.target_entropy, float)  # SB3's _setup_model resolved it
             ent_coef_loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
             self.ent_coef_optimizer.zero_grad(set_to_none=True)
             ent_coef_loss.backward()

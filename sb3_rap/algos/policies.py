@@ -15,13 +15,14 @@ from typing import Any, ClassVar
 
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
 from sb3_rap.nn.encoders import PixelEncoder, VectorEncoder
-from sb3_rap.validation import POLICY_RULES, Rule, check_call
+from sb3_rap.validation import POLICY_RULES, Rule, as_pair, check_call
 
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
@@ -57,7 +58,8 @@ class BoundedActor(Actor):
     def dist_params_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         latent_pi = self.latent_pi(features)
         low, high = self.log_std_bounds
-        log_std = low + 0.5 * (high - low) * (th.tanh(self.log_std(latent_pi)) + 1.0)
+        # SB3 types log_std as its gSDE parameter; without gSDE (refused) it is a Linear, as SB3 ignores too
+        log_std = low + 0.5 * (high - low) * (th.tanh(self.log_std(latent_pi)) + 1.0)  # type: ignore[operator]
         return self.mu(latent_pi), log_std
 
     def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
@@ -67,7 +69,8 @@ class BoundedActor(Actor):
     def action_log_prob_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Reparameterised action and its log-probability, shape (B, |A|) and (B, 1), in float32."""
         mean, log_std = self.dist_params_from_features(features)
-        actions, log_prob = self.action_dist.log_prob_from_params(mean.float(), log_std.float())
+        # SB3 types action_dist as its gSDE distribution; without gSDE it is the squashed Gaussian
+        actions, log_prob = self.action_dist.log_prob_from_params(mean.float(), log_std.float())  # type: ignore[call-arg]
         return actions, log_prob.reshape(-1, 1)
 
 
@@ -116,7 +119,7 @@ class MetricSACPolicy(SACPolicy):
         if not normalize_images and issubclass(features_extractor_class, PixelEncoder):
             # SB3's convention (as for its NatureCNN): images taken as they are, float ones included
             features_extractor_kwargs = {**(features_extractor_kwargs or {}), "normalized_image": True}
-        self.log_std_bounds = tuple(log_std_bounds)
+        self.log_std_bounds = as_pair(log_std_bounds)
         if optimizer_kwargs is None and optimizer_class is th.optim.Adam:
             optimizer_kwargs = {"fused": True}
         super().__init__(
@@ -147,11 +150,14 @@ class MetricSACPolicy(SACPolicy):
         actor_heads = [
             p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")
         ]
-        self.actor.optimizer = self.optimizer_class(actor_heads, lr=lr_schedule(1), **self.optimizer_kwargs)
+        # type[Optimizer] has no lr; every optimiser class takes it (SB3 ignores the same)
+        self.actor.optimizer = self.optimizer_class(  # type: ignore[call-arg]
+            actor_heads, lr=lr_schedule(1), **self.optimizer_kwargs
+        )
 
         self.critic = self.make_critic(features_extractor=self.encoder)
         # Q-heads and the encoder: the critic loss (and the auxiliary loss) train both
-        self.critic.optimizer = self.optimizer_class(
+        self.critic.optimizer = self.optimizer_class(  # type: ignore[call-arg]
             self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
@@ -178,13 +184,13 @@ class MetricSACPolicy(SACPolicy):
         return self.extract_features(observations, encoder)
 
     @staticmethod
-    def q_values(critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
+    def q_values(critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
         """Q-values of each Q-network from precomputed features (no encoder pass)."""
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
 
     @classmethod
-    def min_q(cls, critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def min_q(cls, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Clipped double Q: the minimum over the Q-networks, (B, 1)."""
         return th.min(th.cat(cls.q_values(critic, features, actions), dim=1), dim=1, keepdim=True)[0]
 
@@ -216,4 +222,5 @@ class MetricMlpPolicy(MetricSACPolicy):
     def __init__(
         self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = VectorEncoder, **kwargs: Any
     ):
-        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+        # args are the leading positional ones (spaces, schedule), never features_extractor_class
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)  # type: ignore[misc]

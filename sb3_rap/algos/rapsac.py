@@ -9,7 +9,7 @@ from stable_baselines3.common.type_aliases import GymEnv
 from sb3_rap.algos.metric_sac import MetricSAC
 from sb3_rap.algos.policies import MetricSACPolicy
 from sb3_rap.objectives.rap import RAPObjective
-from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, check_call, keyword_defaults
+from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, keyword_defaults
 
 # What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
@@ -126,7 +126,7 @@ class RAPSAC(MetricSAC):
         **kwargs: Any,
     ) -> None:
         check_call(RAPSAC, self, locals())
-        given = dict(
+        given: dict[str, Any] = dict(
             angle_weight=angle_weight,
             next_state_distance=next_state_distance,
             rap_huber=rap_huber,
@@ -151,7 +151,7 @@ class RAPSAC(MetricSAC):
         self.dynamics_coef = dynamics_coef
         self.reward_correction = reward_correction
         self.learned_dynamics = learned_dynamics
-        self.dynamics_sigma_bounds = tuple(dynamics_sigma_bounds)
+        self.dynamics_sigma_bounds = as_pair(dynamics_sigma_bounds)
         self.residual_dynamics = resolved["residual_dynamics"]
         self.next_state_encoder = resolved["next_state_encoder"]
         self.absorbing_terminals = absorbing_terminals

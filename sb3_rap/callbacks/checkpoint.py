@@ -17,8 +17,8 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_rap.callbacks.schedule import StepSchedule
@@ -43,7 +43,7 @@ class Checkpoint:
     buffer_path: Path
 
 
-def save_checkpoint(model: BaseAlgorithm, folder: str | Path) -> Checkpoint:
+def save_checkpoint(model: OffPolicyAlgorithm, folder: str | Path) -> Checkpoint:
     """Write a checkpoint of ``model`` (with its replay buffer) and make it the latest.
 
     :param model: an off-policy model (it has a replay buffer)
@@ -87,8 +87,8 @@ def latest_checkpoint(folder: str | Path) -> Checkpoint | None:
 
 
 def load_checkpoint(
-    algo: type[BaseAlgorithm], checkpoint: Checkpoint, env: GymEnv, device: str = "auto"
-) -> BaseAlgorithm:
+    algo: type[OffPolicyAlgorithm], checkpoint: Checkpoint, env: GymEnv, device: str = "auto"
+) -> OffPolicyAlgorithm:
     """Rebuild a model from a checkpoint, replay buffer included, to continue with
     ``model.learn(total - model.num_timesteps, reset_num_timesteps=False)``.
 
@@ -113,6 +113,8 @@ class ResumableCheckpointCallback(BaseCallback):
     :param folder: the checkpoint folder
     :param verbose: 1 prints each checkpoint
     """
+
+    model: OffPolicyAlgorithm  # the checkpoints hold its replay buffer
 
     def __init__(self, save_freq: int, folder: str | Path, verbose: int = 0) -> None:
         super().__init__(verbose)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from torch import Tensor
 
 from sb3_rap.callbacks.schedule import StepSchedule
@@ -65,6 +66,8 @@ class MetricDiagnosticsCallback(BaseCallback):
     :param verbose: verbosity
     """
 
+    model: OffPolicyAlgorithm  # a MetricSAC (checked by _init_callback)
+
     def __init__(self, log_freq: int, batch_size: int | None = None, verbose: int = 0) -> None:
         super().__init__(verbose)
         self.schedule = StepSchedule(log_freq, "log_freq")
@@ -79,8 +82,10 @@ class MetricDiagnosticsCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         batch_size = self.batch_size or self.model.batch_size
-        if self.model.replay_buffer.size() >= batch_size and self.schedule.due(self.num_timesteps):
-            data = self.model.replay_buffer.sample(batch_size, env=self.model.get_vec_normalize_env())
+        buffer = self.model.replay_buffer
+        assert buffer is not None  # made with the model
+        if buffer.size() >= batch_size and self.schedule.due(self.num_timesteps):
+            data = buffer.sample(batch_size, env=self.model.get_vec_normalize_env())
             self.last = diagnose(self.model, data.observations, data.actions, data.next_observations)
             for key, value in self.last.items():
                 self.logger.record(f"diagnostics/{key}", value)

@@ -107,7 +107,8 @@ class DistractionEvalCallback(BaseCallback):
             deterministic=self.deterministic,
             return_episode_rewards=True,
         )
-        row = {
+        assert isinstance(returns, list) and isinstance(lengths, list)  # return_episode_rewards=True
+        row: dict[str, Any] = {
             "agent_steps": int(self.num_timesteps),
             "env_frames": int(self.num_timesteps * self.frames_per_step),
             "mean": float(np.mean(returns)),

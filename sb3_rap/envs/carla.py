@@ -120,7 +120,7 @@ class CarlaEnv(PixelEnv):
         )
         self._sensors: list = []
         self._vehicles: list = []
-        self._world = None
+        self._world: Any = None  # a carla.World; None once closed
 
         self._carla = _import_carla()
         self._client, world = self._connect(host, port, timeout, town)
@@ -156,11 +156,15 @@ class CarlaEnv(PixelEnv):
 
     def _spawn_episode(self) -> None:
         carla, world, rng = self._carla, self._world, self._rng
+        assert rng is not None  # reset drew it
         library = world.get_blueprint_library()
         spawn_points = list(self._map.get_spawn_points())
         order = rng.permutation(len(spawn_points))
         ego_bp = library.find("vehicle.tesla.model3")
-        self._ego = next(filter(None, (world.try_spawn_actor(ego_bp, spawn_points[i]) for i in order)), None)
+        # a carla.Vehicle (the untyped client's), or None when every spawn point is taken
+        self._ego: Any = next(
+            filter(None, (world.try_spawn_actor(ego_bp, spawn_points[i]) for i in order)), None
+        )
         if self._ego is None:
             raise RuntimeError("CARLA: no free spawn point for the ego vehicle")
         self._vehicles.append(self._ego)
@@ -231,6 +235,7 @@ class CarlaEnv(PixelEnv):
         """
         super().reset(seed=seed)
         self._reseed(seed, simulator_seed=False)
+        assert self._rng is not None  # _reseed drew it
         self._destroy_actors()
         self._weather = WEATHERS[self._rng.integers(len(WEATHERS))]
         self._world.set_weather(getattr(self._carla.WeatherParameters, self._weather))

@@ -122,6 +122,7 @@ class RobosuiteEnv(PixelEnv):
             self._env.rng.bit_generator.state = np.random.default_rng(task_seed).bit_generator.state
         self._env.reset()
         if self._randomizer is not None:
+            assert self._rng is not None  # _reseed drew it
             self._randomizer.randomize(self._rng)
             self._env.sim.forward()
         self._t = 0

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import copy
 import inspect
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -151,7 +151,10 @@ def check_env_kwargs(env_id: str, kwargs: Mapping[str, Any], where: str) -> dict
     :return: the checked keyword arguments
     :raises ConfigError: for a key the env does not take, one the id fixes, or ``split``"""
     spec = gym.spec(env_id)
-    creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    creator: Callable[..., Any] | None = (
+        load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    )
+    assert creator is not None  # a registered env has an entry point
     fixed = {key: f"fixed by the env id {env_id}" for key in spec.kwargs}
     checked = check_kwargs(parameters(creator), kwargs, where, creator.__name__, {**fixed, **ENV_RESERVED})
     check_arguments(where, rules_of(creator), checked, ConfigError)

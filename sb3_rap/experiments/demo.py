@@ -42,7 +42,7 @@ def run_demo(
     :return: the result (also in ``out/result.json``)
     """
     out = Path(out)
-    env_kwargs = dict(image_size=image_size)
+    env_kwargs: dict[str, Any] = dict(image_size=image_size)
     env = Monitor(gym.make(env_id, **env_kwargs))
     model = RAPSAC(
         "CnnPolicy",
@@ -67,6 +67,7 @@ def run_demo(
 
     eval_env = Monitor(gym.make(env_id, split="eval", render_mode="rgb_array", **env_kwargs))
     mean, std = evaluate_policy(model, eval_env, n_eval_episodes=eval_episodes, deterministic=True)
+    assert not isinstance(mean, list) and not isinstance(std, list)  # not return_episode_rewards: floats
     random_mean = random_policy_return(eval_env, eval_episodes, seed)
     result = {
         "algo": "RAPSAC",
@@ -131,6 +132,7 @@ def plot_training(env: Monitor, eval_mean: float, random_mean: float, path: Path
 
 def save_clip(model: RAPSAC, env: gym.Env, seed: int, path: Path, max_frames: int = 100) -> None:
     """A GIF of the first ``max_frames`` agent steps of one deterministic episode, distractions included."""
+    import numpy as np
     from PIL import Image
 
     obs, _ = env.reset(seed=seed)
@@ -141,6 +143,9 @@ def save_clip(model: RAPSAC, env: gym.Env, seed: int, path: Path, max_frames: in
         frames.append(env.render())
         if terminated or truncated:
             break
-    images = [Image.fromarray(frame) for frame in frames]
+    images = []
+    for frame in frames:
+        assert isinstance(frame, np.ndarray)  # an rgb_array env
+        images.append(Image.fromarray(frame))
     fps = env.metadata.get("render_fps", 10)
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)

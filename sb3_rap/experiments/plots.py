@@ -4,11 +4,16 @@ and the interquartile means with their intervals."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+import matplotlib
 import matplotlib.pyplot as plt
 import pandas as pd
 
 from sb3_rap.experiments.methods import display_name, method_order
+
+if TYPE_CHECKING:
+    from matplotlib.typing import ColorType
 
 
 def plot_curves(evaluations: pd.DataFrame, path: str | Path, dpi: int = 110) -> Path:
@@ -86,10 +91,11 @@ def plot_iqm(iqm: pd.DataFrame, path: str | Path, dpi: int = 110) -> Path:
     return save_figure(fig, path, dpi)
 
 
-def _panels(frame: pd.DataFrame) -> tuple[list[str], list[str], dict[str, tuple]]:
+def _panels(frame: pd.DataFrame) -> tuple[list[str], list[str], dict[str, ColorType]]:
     """The tasks (one panel each), the methods in Table 1's order, and one colour per method."""
     methods = method_order(list(frame["method"].unique()))
-    return sorted(frame["task"].unique()), methods, dict(zip(methods, plt.get_cmap("tab10").colors))
+    tab10 = matplotlib.color_sequences["tab10"]  # the colours of the tab10 colormap
+    return sorted(frame["task"].unique()), methods, dict(zip(methods, tab10))
 
 
 def save_figure(fig: plt.Figure, path: str | Path, dpi: int) -> Path:

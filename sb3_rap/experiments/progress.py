@@ -33,6 +33,7 @@ class RunProgressCallback(BaseCallback):
         if time.monotonic() - self._last < self.interval:
             return
         status = self.folder.read_status()
+        assert status is not None  # train_run writes it before training starts
         self.folder.write_status({**status, "agent_steps": int(self.num_timesteps)})
         write_index(self.out)
         self._last = time.monotonic()

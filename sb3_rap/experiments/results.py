@@ -49,6 +49,7 @@ def load_evaluations(out: str | Path, done_only: bool = True) -> pd.DataFrame:
     rows = []
     for folder in run_folders(out):
         status = folder.read_status()
+        assert status is not None  # run_folders lists the folders that have a status
         if done_only and status["status"] != "done":
             continue
         for row in read_jsonl(folder.evaluations):

@@ -60,7 +60,7 @@ def run_grid(
     if conflicts:
         raise ValueError(f"runs to resume were started otherwise: {'; '.join(conflicts)}")
     out.mkdir(parents=True, exist_ok=True)
-    run_kwargs = dict(out=out, resume=resume, extra_callbacks=extra_callbacks)  # train_run's, every run
+    run_kwargs: dict[str, Any] = dict(out=out, resume=resume, extra_callbacks=extra_callbacks)  # train_run's
     if backend == "ray":
         results = _run_ray(specs, options, run_kwargs, ray_address, cpus_per_run)
     elif workers == 1:

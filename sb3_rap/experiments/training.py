@@ -13,6 +13,7 @@ import gymnasium as gym
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_rap.callbacks import DistractionEvalCallback, MetricDiagnosticsCallback, ResumableCheckpointCallback
 from sb3_rap.callbacks.checkpoint import latest_checkpoint, load_checkpoint
@@ -98,6 +99,7 @@ def train_run(
                 **kwargs,
             )
         else:
+            assert issubclass(algo, OffPolicyAlgorithm)  # a checkpoint holds its writer's replay buffer
             model = load_checkpoint(algo, checkpoint, env, options.device)
         model.set_logger(
             configure(

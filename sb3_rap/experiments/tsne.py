@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
+import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import torch as th
@@ -103,7 +104,8 @@ def plot_tsne(panels: dict[str, tuple[np.ndarray | None, Latents]], path: str | 
     :return: ``path``
     """
     names = sorted({b for _, latents in panels.values() for b in latents.backgrounds})
-    colors = dict(zip(names, plt.get_cmap("tab10" if len(names) <= 10 else "tab20").colors))
+    # the colours of the tab10 (tab20) colormap
+    colors = dict(zip(names, matplotlib.color_sequences["tab10" if len(names) <= 10 else "tab20"]))
     fig, axes = plt.subplots(2, len(panels), figsize=(4.2 * len(panels) + 1.6, 7.6), squeeze=False)
     for column, (title, (xy, latents)) in enumerate(panels.items()):
         top, bottom = axes[0, column], axes[1, column]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -28,6 +28,7 @@ from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
 from sb3_rap.objectives.rap import RAPObjective
 
 Distance = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
+EncoderT = TypeVar("EncoderT", bound=torch.nn.Module)
 
 
 @dataclass(frozen=True)
@@ -147,7 +148,7 @@ def train_rap_encoder(
 
 def train_metric_encoder(
     mdp: FiniteMDP,
-    encoder: torch.nn.Module,
+    encoder: EncoderT,
     objective: AuxiliaryObjective,
     observe: Callable[[np.ndarray, np.random.Generator], torch.Tensor],
     steps: int = 2000,
@@ -155,7 +156,7 @@ def train_metric_encoder(
     batch_size: int = 256,
     encoder_tau: float = 0.05,
     seed: int = 0,
-) -> torch.nn.Module:
+) -> EncoderT:
     """Train ``encoder`` with an auxiliary objective alone (RAP's, MICo's, ...; no RL) on transitions
     ``(s, a ~ pi, r, s')`` sampled from ``mdp``.
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from itertools import pairwise
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import torch
@@ -15,8 +15,8 @@ from torch import nn
 from sb3_rap.validation import PIXEL_ENCODER_RULES, VECTOR_ENCODER_RULES, Rule, check_call
 
 # Table 2 columns: DMC / Robosuite use the first, the 420x84 driving view the second.
-PAPER_CONV = dict(kernels=(3, 3, 3, 3), channels=32, strides=(2, 1, 1, 1))
-DRIVING_CONV = dict(kernels=(5, 3, 3, 3), channels=64, strides=(2, 2, 2, 2))
+PAPER_CONV: dict[str, Any] = dict(kernels=(3, 3, 3, 3), channels=32, strides=(2, 1, 1, 1))
+DRIVING_CONV: dict[str, Any] = dict(kernels=(5, 3, 3, 3), channels=64, strides=(2, 2, 2, 2))
 
 
 class PixelEncoder(BaseFeaturesExtractor):
@@ -76,7 +76,9 @@ class PixelEncoder(BaseFeaturesExtractor):
         layers: list[nn.Module] = []
         for i, (k, s) in enumerate(zip(kernels, strides)):
             layers += [nn.Conv2d(in_channels if i == 0 else channels, channels, k, stride=s), nn.ReLU()]
-        self.convs = nn.Sequential(*layers, nn.Flatten()).to(memory_format=torch.channels_last)
+        convs = nn.Sequential(*layers, nn.Flatten())
+        # Module.to takes memory_format at run time; torch's overloads of it leave it out
+        self.convs = convs.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         self.head = nn.Sequential(
             nn.Linear(channels * out_h * out_w, features_dim), nn.LayerNorm(features_dim)
         )

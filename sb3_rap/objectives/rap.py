@@ -53,6 +53,7 @@ class RAPObjective(AuxiliaryObjective):
     """
 
     learns_distance = True
+    reward_var: Tensor  # the buffer of reward_scale="std"
 
     def __init__(
         self,
