@@ -1,4 +1,5 @@
-# sb3-rap: `make demo` trains RAPSAC on a distracted DMC task, `make test` runs the tests.
+# sb3-rap: `make demo` trains RAPSAC on a distracted DMC task, `make test` runs the quality gate
+# (`make lint`) and then the tests.
 # Both depend on an idempotent `make install` into .venv (CPU torch first, then the pinned rest).
 PY ?= python3
 VENV := .venv
@@ -7,7 +8,7 @@ STAMP := $(VENV)/.install-stamp
 export MUJOCO_GL ?= egl
 PYTEST_ARGS ?= -m "slow or not slow"
 
-.PHONY: install demo test test-fast bench bench-learning clean
+.PHONY: install demo lint test test-fast bench bench-learning clean
 
 install: $(STAMP)
 
@@ -25,7 +26,14 @@ $(STAMP): setup.cfg pyproject.toml constraints.txt
 demo: install
 	$(BIN)/python -m sb3_rap.cli demo
 
-test: install
+# The quality gate (settings in pyproject.toml): ruff's lint rules and formatting, mypy on the package.
+# `make test` (what CI runs) runs it before the tests; test-fast, the quick loop, runs the tests alone.
+lint: install
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy sb3_rap
+
+test: install lint
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 test-fast: install
