@@ -1,16 +1,17 @@
 """RAPSAC structure, SB3 behaviour (save/load, logging, callbacks) and bad input."""
 
-from collections import defaultdict
 import math
+from collections import defaultdict
 
 import numpy as np
 import pytest
 import torch
-from conftest import TINY_CNN_KWARGS, TinyImageEnv
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
+from conftest import TINY_CNN_KWARGS, TinyImageEnv
 from sb3_rap import RAPSAC
 from sb3_rap.algos.policies import BoundedActor
 from sb3_rap.objectives.rap import RAPObjective
@@ -392,3 +393,25 @@ def test_bf16_losses_are_finite_and_close_to_fp32_on_the_same_batch(tmp_path, de
         bf16 = runs[True][key]
         assert math.isfinite(bf16), key
         assert bf16 == pytest.approx(fp32, rel=0.1, abs=1e-3), (key, fp32, bf16)
+
+
+class FlatEncoder(BaseFeaturesExtractor):
+    """An encoder without a trunk and a head of its own."""
+
+    def __init__(self, observation_space, features_dim: int = 8):
+        super().__init__(observation_space, features_dim)
+        self.net = torch.nn.Sequential(
+            torch.nn.Flatten(), torch.nn.Linear(int(np.prod(observation_space.shape)), features_dim)
+        )
+
+    def forward(self, observations):
+        return self.net(observations.float())
+
+
+def test_tied_actor_needs_a_trunk_encoder_and_shared_takes_any():
+    kwargs = dict(features_extractor_class=FlatEncoder, net_arch=[16])
+    with pytest.raises(ValueError, match="actor_encoder='tied' needs a TrunkEncoder.*FlatEncoder"):
+        tiny_rapsac(policy_kwargs=kwargs)
+    model = tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"})
+    model.learn(40)
+    assert model.policy.actor.features_extractor is model.policy.encoder

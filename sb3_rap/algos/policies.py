@@ -13,18 +13,20 @@ extractor), so the wiring is owned here.
 from __future__ import annotations
 
 import contextlib
-from typing import Any, ClassVar, Iterator
+from collections.abc import Iterator
+from typing import Any, ClassVar
 
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.preprocessing import preprocess_obs
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
-from sb3_rap.nn.encoders import PixelEncoder, TiedActorEncoder, VectorEncoder
-from sb3_rap.validation import POLICY_RULES, Rule, check_call
+from sb3_rap.nn.encoders import PixelEncoder, TiedActorEncoder, TrunkEncoder, VectorEncoder
+from sb3_rap.validation import POLICY_RULES, Rule, as_pair, check_call
 
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
@@ -60,7 +62,8 @@ class BoundedActor(Actor):
     def dist_params_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         latent_pi = self.latent_pi(features)
         low, high = self.log_std_bounds
-        log_std = low + 0.5 * (high - low) * (th.tanh(self.log_std(latent_pi)) + 1.0)
+        # SB3 types log_std as its gSDE parameter; without gSDE (refused) it is a Linear, as SB3 ignores too
+        log_std = low + 0.5 * (high - low) * (th.tanh(self.log_std(latent_pi)) + 1.0)  # type: ignore[operator]
         return self.mu(latent_pi), log_std
 
     def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
@@ -70,7 +73,8 @@ class BoundedActor(Actor):
     def action_log_prob_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Reparameterised action and its log-probability, shape (B, |A|) and (B, 1), in float32."""
         mean, log_std = self.dist_params_from_features(features)
-        actions, log_prob = self.action_dist.log_prob_from_params(mean.float(), log_std.float())
+        # SB3 types action_dist as its gSDE distribution; without gSDE it is the squashed Gaussian
+        actions, log_prob = self.action_dist.log_prob_from_params(mean.float(), log_std.float())  # type: ignore[call-arg]
         return actions, log_prob.reshape(-1, 1)
 
 
@@ -123,7 +127,7 @@ class MetricSACPolicy(SACPolicy):
         if not normalize_images and issubclass(features_extractor_class, PixelEncoder):
             # SB3's convention (as for its NatureCNN): images taken as they are, float ones included
             features_extractor_kwargs = {**(features_extractor_kwargs or {}), "normalized_image": True}
-        self.log_std_bounds = tuple(log_std_bounds)
+        self.log_std_bounds = as_pair(log_std_bounds)
         if optimizer_kwargs is None and optimizer_class is th.optim.Adam:
             optimizer_kwargs = {"fused": True}
         super().__init__(
@@ -151,11 +155,12 @@ class MetricSACPolicy(SACPolicy):
         self.encoder_target.requires_grad_(False)
 
         if self.actor_encoder == "tied":
-            if not (callable(getattr(self.encoder, "trunk", None)) and hasattr(self.encoder, "head")):
+            if not isinstance(self.encoder, TrunkEncoder):
                 raise ValueError(
-                    f"actor_encoder='tied' needs an encoder with a trunk() method and a head module (as "
-                    f"PixelEncoder and VectorEncoder have); {type(self.encoder).__name__} has not. Give it "
-                    "both, or pass actor_encoder='shared' (the actor reads the critic's embedding)."
+                    f"actor_encoder='tied' needs a TrunkEncoder (a trunk() and a head, as PixelEncoder and "
+                    f"VectorEncoder are); {type(self.encoder).__name__} is not. Derive it from "
+                    "sb3_rap.nn.encoders.TrunkEncoder, or pass actor_encoder='shared' (the actor reads the "
+                    "critic's embedding)."
                 )
             self.actor = self.make_actor(features_extractor=TiedActorEncoder(self.encoder))
             actor_parameters = list(self.actor.parameters())  # its head and MLP; the trunk is the critic's
@@ -164,13 +169,14 @@ class MetricSACPolicy(SACPolicy):
             actor_parameters = [
                 p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")
             ]
-        self.actor.optimizer = self.optimizer_class(
+        # type[Optimizer] has no lr; every optimiser class takes it (SB3 ignores the same)
+        self.actor.optimizer = self.optimizer_class(  # type: ignore[call-arg]
             actor_parameters, lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
         self.critic = self.make_critic(features_extractor=self.encoder)
         # Q-heads and the encoder: the critic loss (and the auxiliary loss) train both
-        self.critic.optimizer = self.optimizer_class(
+        self.critic.optimizer = self.optimizer_class(  # type: ignore[call-arg]
             self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
@@ -197,16 +203,20 @@ class MetricSACPolicy(SACPolicy):
         return encoder(self._encoder_input(observations))
 
     def trunk_and_embed(self, observations: th.Tensor, target: bool = False) -> tuple[th.Tensor, th.Tensor]:
-        """The trunk's output h and the embedding z = head(h), of phi (or phi_bar with ``target``)."""
+        """The trunk's output h and the embedding z = head(h), of phi (or phi_bar with ``target``); an
+        encoder that is no ``TrunkEncoder`` (only ``actor_encoder="shared"`` takes one) gives z twice."""
         encoder = self.encoder_target if target else self.encoder
+        if not isinstance(encoder, TrunkEncoder):
+            z = encoder(self._encoder_input(observations))
+            return z, z
         trunk = encoder.trunk(self._encoder_input(observations))
         return trunk, encoder.head(trunk)
 
     def actor_features(self, trunk: th.Tensor, z: th.Tensor) -> th.Tensor:
         """The actor's input from one encoder pass: its own head on the detached trunk output
         (``actor_encoder="tied"``), or the detached embedding (``"shared"``)."""
-        if self.actor_encoder == "tied":
-            return self.actor.features_extractor.head(trunk.detach())
+        if isinstance(own := self.actor.features_extractor, TiedActorEncoder):
+            return own.head(trunk.detach())
         return z.detach()
 
     def _encoder_input(self, observations: th.Tensor) -> th.Tensor:
@@ -214,16 +224,18 @@ class MetricSACPolicy(SACPolicy):
             device = observations.device.type
             dtype = th.get_autocast_dtype(device) if th.is_autocast_enabled(device) else th.float32
             return observations.to(dtype=dtype, memory_format=th.channels_last).div_(255.0)
-        return preprocess_obs(observations, self.observation_space, self.normalize_images)
+        scaled = preprocess_obs(observations, self.observation_space, self.normalize_images)
+        assert isinstance(scaled, th.Tensor)  # Dict observation spaces are refused at construction
+        return scaled
 
     @staticmethod
-    def q_values(critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
+    def q_values(critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
         """Q-values of each Q-network from precomputed features (no encoder pass)."""
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
 
     @classmethod
-    def min_q(cls, critic: nn.Module, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def min_q(cls, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Clipped double Q: the minimum over the Q-networks, (B, 1)."""
         return th.min(th.cat(cls.q_values(critic, features, actions), dim=1), dim=1, keepdim=True)[0]
 
@@ -255,4 +267,5 @@ class MetricMlpPolicy(MetricSACPolicy):
     def __init__(
         self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = VectorEncoder, **kwargs: Any
     ):
-        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+        # args are the leading positional ones (spaces, schedule), never features_extractor_class
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)  # type: ignore[misc]

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from sb3_rap.files import atomic_write, read_jsonl
 from sb3_rap.experiments.layout import INDEX, run_folders
+from sb3_rap.files import atomic_write, read_jsonl
 
 INDEX_COLUMNS = [
     "run_id",
@@ -49,6 +49,7 @@ def load_evaluations(out: str | Path, done_only: bool = True) -> pd.DataFrame:
     rows = []
     for folder in run_folders(out):
         status = folder.read_status()
+        assert status is not None  # run_folders lists the folders that have a status
         if done_only and status["status"] != "done":
             continue
         for row in read_jsonl(folder.evaluations):

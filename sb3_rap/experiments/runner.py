@@ -15,8 +15,8 @@ from tqdm.auto import tqdm
 
 from sb3_rap.experiments.layout import run_folder
 from sb3_rap.experiments.results import write_index
-from sb3_rap.experiments.spec import RunOptions, RunSpec
 from sb3_rap.experiments.run_config import resume_conflict
+from sb3_rap.experiments.spec import RunOptions, RunSpec
 from sb3_rap.experiments.status import initial_status, record_failure
 from sb3_rap.experiments.training import ExtraCallbacks, train_run
 
@@ -60,7 +60,7 @@ def run_grid(
     if conflicts:
         raise ValueError(f"runs to resume were started otherwise: {'; '.join(conflicts)}")
     out.mkdir(parents=True, exist_ok=True)
-    run_kwargs = dict(out=out, resume=resume, extra_callbacks=extra_callbacks)  # train_run's, every run
+    run_kwargs: dict[str, Any] = dict(out=out, resume=resume, extra_callbacks=extra_callbacks)  # train_run's
     if backend == "ray":
         results = _run_ray(specs, options, run_kwargs, ray_address, cpus_per_run)
     elif workers == 1:
@@ -105,7 +105,7 @@ def _run_pool(
         for future in as_completed(futures):
             try:
                 yield future.result()
-            except Exception as exc:  # the worker process died (killed, out of memory)
+            except Exception as exc:  # noqa: BLE001 - the worker process died (killed, out of memory)
                 yield _crashed(futures[future], run_kwargs["out"], exc)
 
 

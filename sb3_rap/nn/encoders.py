@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
-from typing import ClassVar, Sequence
+from collections.abc import Sequence
+from itertools import pairwise
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import torch
@@ -14,11 +16,24 @@ from torch import nn
 from sb3_rap.validation import PIXEL_ENCODER_RULES, VECTOR_ENCODER_RULES, Rule, check_call
 
 # Table 2 columns: DMC / Robosuite use the first, the 420x84 driving view the second.
-PAPER_CONV = dict(kernels=(3, 3, 3, 3), channels=32, strides=(2, 1, 1, 1))
-DRIVING_CONV = dict(kernels=(5, 3, 3, 3), channels=64, strides=(2, 2, 2, 2))
+PAPER_CONV: dict[str, Any] = dict(kernels=(3, 3, 3, 3), channels=32, strides=(2, 1, 1, 1))
+DRIVING_CONV: dict[str, Any] = dict(kernels=(5, 3, 3, 3), channels=64, strides=(2, 2, 2, 2))
 
 
-class PixelEncoder(BaseFeaturesExtractor):
+class TrunkEncoder(BaseFeaturesExtractor):
+    """An encoder in two parts: ``trunk`` (conv layers or hidden layers) then ``head`` (Linear -> n ->
+    LayerNorm), so that the actor can put its own head on the same trunk (``TiedActorEncoder``)."""
+
+    head: nn.Module
+
+    def trunk(self, observations: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        return self.head(self.trunk(observations))
+
+
+class PixelEncoder(TrunkEncoder):
     """The paper's conv stack: conv layers with ReLU, then Linear -> ``features_dim`` -> LayerNorm.
 
     Input is a channel-first uint8 image (stacked frames, e.g. 9x84x84), scaled to [0, 1] by the
@@ -75,7 +90,9 @@ class PixelEncoder(BaseFeaturesExtractor):
         layers: list[nn.Module] = []
         for i, (k, s) in enumerate(zip(kernels, strides)):
             layers += [nn.Conv2d(in_channels if i == 0 else channels, channels, k, stride=s), nn.ReLU()]
-        self.convs = nn.Sequential(*layers, nn.Flatten()).to(memory_format=torch.channels_last)
+        convs = nn.Sequential(*layers, nn.Flatten())
+        # Module.to takes memory_format at run time; torch's overloads of it leave it out
+        self.convs = convs.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         self.head = nn.Sequential(
             nn.Linear(channels * out_h * out_w, features_dim), nn.LayerNorm(features_dim)
         )
@@ -84,11 +101,8 @@ class PixelEncoder(BaseFeaturesExtractor):
         """The conv stack's flattened output, before ``head`` (what the actor's own head reads)."""
         return self.convs(observations.contiguous(memory_format=torch.channels_last))
 
-    def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.head(self.trunk(observations))
 
-
-class VectorEncoder(BaseFeaturesExtractor):
+class VectorEncoder(TrunkEncoder):
     """Encoder for vector observations (``MlpPolicy``): MLP with ReLU, then Linear -> n -> LayerNorm,
     so state-based tasks get the same embedding space and losses as pixel ones.
 
@@ -113,7 +127,7 @@ class VectorEncoder(BaseFeaturesExtractor):
         super().__init__(observation_space, features_dim)
         sizes = [get_flattened_obs_dim(observation_space), *hidden]
         layers: list[nn.Module] = [nn.Flatten()]
-        for a, b in zip(sizes[:-1], sizes[1:]):
+        for a, b in pairwise(sizes):
             layers += [nn.Linear(a, b), nn.ReLU()]
         self.body = nn.Sequential(*layers)
         self.head = nn.Sequential(nn.Linear(sizes[-1], features_dim), nn.LayerNorm(features_dim))
@@ -121,9 +135,6 @@ class VectorEncoder(BaseFeaturesExtractor):
     def trunk(self, observations: torch.Tensor) -> torch.Tensor:
         """The hidden layers' output, before ``head`` (what the actor's own head reads)."""
         return self.body(observations.float())
-
-    def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.head(self.trunk(observations))
 
 
 class TiedActorEncoder(BaseFeaturesExtractor):
@@ -134,10 +145,10 @@ class TiedActorEncoder(BaseFeaturesExtractor):
     The trunk is held by reference, not as a submodule: its parameters stay the critic's (one copy in
     ``state_dict``, none in the actor's optimiser).
 
-    :param encoder: the critic's encoder (``PixelEncoder`` or ``VectorEncoder``)
+    :param encoder: the critic's encoder
     """
 
-    def __init__(self, encoder: PixelEncoder | VectorEncoder) -> None:
+    def __init__(self, encoder: TrunkEncoder) -> None:
         super().__init__(encoder._observation_space, encoder.features_dim)
         self._critic_encoder = (encoder,)
         self.head = copy.deepcopy(encoder.head)
