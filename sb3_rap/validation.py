@@ -292,6 +292,7 @@ ALGORITHM_RULES: dict[str, Rule] = {
     "gradient_steps": Either(
         (POSITIVE_INT, OneOf((-1,))), "an integer >= 1, or -1 (as many as environment steps)"
     ),
+    "initial_updates": Either((COUNT, OneOf((-1,))), "an integer >= 0, or -1 (as many as learning_starts)"),
     "action_noise": optional(Instance(ActionNoise, "an ActionNoise")),
     "replay_buffer_class": optional(Subclass(ReplayBuffer)),
     "replay_buffer_kwargs": optional(MAPPING),

@@ -143,7 +143,7 @@ def test_target_encoder_moves_by_tau_phi():
     policy = model.policy
     target_before = params_of(policy.encoder_target)
     q_target_before = [p.detach().clone() for p in model._q_head_parameters(policy.critic_target)]
-    model._n_updates = 0  # a step on which targets update
+    model._n_updates = 2  # a step on which targets update (not the first: no initial updates)
     model.train(gradient_steps=1, batch_size=16)
     for old, online, new in zip(
         target_before, policy.encoder.parameters(), policy.encoder_target.parameters()
@@ -387,7 +387,7 @@ def test_bf16_losses_are_finite_and_close_to_fp32_on_the_same_batch(tmp_path, de
         m = RAPSAC.load(tmp_path / "m.zip", device=device, mixed_precision=mixed_precision)
         m.load_replay_buffer(tmp_path / "buffer.pkl")
         m.set_logger(configure(None, []))
-        m._n_updates = 0  # an actor step
+        m._n_updates = 2  # an actor step (not the first: no initial updates)
         runs[mixed_precision] = _losses_of_one_step(m)
     for key, fp32 in runs[False].items():
         bf16 = runs[True][key]
@@ -415,3 +415,14 @@ def test_tied_actor_needs_a_trunk_encoder_and_shared_takes_any():
     model = tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"})
     model.learn(40)
     assert model.policy.actor.features_extractor is model.policy.encoder
+
+
+@pytest.mark.parametrize(("initial_updates", "expected"), [(-1, 32), (0, 1), (5, 5), (100, 100)])
+def test_first_training_call_makes_the_initial_updates_at_once(initial_updates, expected):
+    """The released code's start: when learning_starts (32) is reached, -1 makes as many updates at once;
+    0 leaves SB3's one per step; then one per step in every case."""
+    model = tiny_rapsac(initial_updates=initial_updates)
+    model.learn(33)  # the first training call, at step 33
+    assert model._n_updates == expected
+    model.learn(3, reset_num_timesteps=False)
+    assert model._n_updates == expected + 3

@@ -88,6 +88,10 @@ class MetricSAC(SAC):
     :param weight_init: "orthogonal" (default, the released RAP code's: orthogonal Linear,
         delta-orthogonal Conv2d, zero biases, for the policy and the objective's heads) or "torch"
         (PyTorch's defaults)
+    :param initial_updates: gradient steps of the first training call, when ``learning_starts`` is
+        reached (at least ``gradient_steps``): -1 (default, the released code's) as many as
+        ``learning_starts``, so that the heads and the metric start from a trained state rather than
+        from their initialisation; 0 gives SB3's ``gradient_steps`` alone
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: policy keyword arguments
@@ -138,6 +142,7 @@ class MetricSAC(SAC):
         max_grad_norm: float | None = None,
         mixed_precision: bool = False,
         weight_init: str = "orthogonal",
+        initial_updates: int = -1,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -189,6 +194,7 @@ class MetricSAC(SAC):
         self.max_grad_norm = max_grad_norm
         self.mixed_precision = mixed_precision
         self.weight_init = weight_init
+        self.initial_updates = initial_updates
         self.objective = None
         self.objective_optimizer = None
         if _init_setup_model:
@@ -290,6 +296,10 @@ class MetricSAC(SAC):
         # alpha's optimiser keeps its own ent_coef_learning_rate (Table 2); SB3's SAC would reset it here
         self._update_learning_rate(optimizers)
 
+        if self._n_updates == 0:
+            # the released code's start (SAC-AE's loop): learning_starts updates at once on the random steps
+            initial = self.learning_starts if self.initial_updates == -1 else self.initial_updates
+            gradient_steps = max(gradient_steps, initial)
         logs: dict[str, list[th.Tensor]] = defaultdict(list)
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
