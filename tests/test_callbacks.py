@@ -180,8 +180,7 @@ def test_checkpoint_callback_keeps_one_complete_checkpoint_and_resumes(tmp_path)
     resumed.set_logger(configure(None, []))
     resumed.learn(60 - resumed.num_timesteps, reset_num_timesteps=False)
     assert resumed.num_timesteps == 60
-    # as uninterrupted: one per step after learning_starts, the first of them learning_starts at once
-    assert resumed._n_updates == (60 - 20 - 1) + 20
+    assert resumed._n_updates == 60 - 20  # as uninterrupted: one per step after learning_starts
 
 
 def test_a_checkpoint_that_fails_midway_leaves_the_last_one_intact(tmp_path, monkeypatch):

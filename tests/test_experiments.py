@@ -277,10 +277,8 @@ def test_a_killed_run_resumes_from_its_checkpoint_with_its_options_to_the_same_t
     assert [(r["agent_steps"], len(r["returns"])) for r in rows] == [(100, 1), (200, 1), (300, 1), (400, 1)]
     assert (folder.logs(200) / "progress.csv").is_file()
     final = PixelSAC.load(folder.final_model, custom_objects={"buffer_size": 1})
-    # as many gradient steps as uninterrupted: one per agent step after learning_starts, the first of them
-    # learning_starts at once
-    starts = TINY["learning_starts"]
-    assert final.num_timesteps == 400 and final._n_updates == (400 - starts - 1) + starts
+    # as many gradient steps as uninterrupted: one per agent step after learning_starts
+    assert final.num_timesteps == 400 and final._n_updates == 400 - TINY["learning_starts"]
     assert "1 of 1 runs done" in capsys.readouterr().out
 
     main([*args, "--resume", *grid])  # the same values given again; a done run is left alone

@@ -419,8 +419,9 @@ def test_tied_actor_needs_a_trunk_encoder_and_shared_takes_any():
 
 @pytest.mark.parametrize(("initial_updates", "expected"), [(-1, 32), (0, 1), (5, 5), (100, 100)])
 def test_first_training_call_makes_the_initial_updates_at_once(initial_updates, expected):
-    """The released code's start: when learning_starts (32) is reached, -1 makes as many updates at once;
-    0 leaves SB3's one per step; then one per step in every case."""
+    """When learning_starts (32) is reached, -1 (the released code's start) makes as many updates at once;
+    0 (default) leaves SB3's one per step; then one per step in every case."""
+    assert tiny_rapsac().initial_updates == 0
     model = tiny_rapsac(initial_updates=initial_updates)
     model.learn(33)  # the first training call, at step 33
     assert model._n_updates == expected

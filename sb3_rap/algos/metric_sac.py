@@ -89,9 +89,9 @@ class MetricSAC(SAC):
         delta-orthogonal Conv2d, zero biases, for the policy and the objective's heads) or "torch"
         (PyTorch's defaults)
     :param initial_updates: gradient steps of the first training call, when ``learning_starts`` is
-        reached (at least ``gradient_steps``): -1 (default, the released code's) as many as
-        ``learning_starts``, so that the heads and the metric start from a trained state rather than
-        from their initialisation; 0 gives SB3's ``gradient_steps`` alone
+        reached (at least ``gradient_steps``): 0 (default) gives SB3's ``gradient_steps`` alone; -1 is
+        the released code's start, as many as ``learning_starts`` at once (on the pixel Pendulum it made
+        RAP and PixelSAC end lower: docs/learning.md 1e)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: policy keyword arguments
@@ -142,7 +142,7 @@ class MetricSAC(SAC):
         max_grad_norm: float | None = None,
         mixed_precision: bool = False,
         weight_init: str = "orthogonal",
-        initial_updates: int = -1,
+        initial_updates: int = 0,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
