@@ -427,3 +427,19 @@ def test_first_training_call_makes_the_initial_updates_at_once(initial_updates, 
     assert model._n_updates == expected
     model.learn(3, reset_num_timesteps=False)
     assert model._n_updates == expected + 3
+
+
+def test_a_model_saved_before_actor_encoder_existed_loads_with_its_shared_actor(tmp_path):
+    """Its policy_kwargs lack actor_encoder and its actor holds the critic's encoder: it is rebuilt with
+    actor_encoder="shared" and acts as it did."""
+    model = tiny_rapsac(policy_kwargs={**TINY_CNN_KWARGS, "actor_encoder": "shared"})
+    model.learn(40)
+    model.save(tmp_path / "old.zip")
+    loaded = RAPSAC.load(
+        tmp_path / "old.zip", custom_objects={"policy_kwargs": TINY_CNN_KWARGS}, device="cpu"
+    )
+    assert loaded.policy.actor_encoder == "shared"
+    obs = model.replay_buffer.sample(4).observations.numpy()
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )

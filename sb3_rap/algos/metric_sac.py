@@ -20,7 +20,8 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import is_image_space
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule, TensorDict
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.algos.policies import BoundedActor, MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
@@ -264,6 +265,28 @@ class MetricSAC(SAC):
         if self.objective_optimizer is not None:
             state_dicts.append("objective_optimizer")
         return state_dicts, variables
+
+    def set_parameters(
+        self,
+        load_path_or_dict: str | TensorDict,
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """SB3's; a model saved with the actor on the critic's embedding and no ``actor_encoder`` in its
+        policy_kwargs (saved before the option existed) is rebuilt with ``actor_encoder="shared"`` first."""
+        params: dict[str, Any]
+        if isinstance(load_path_or_dict, dict):
+            params = load_path_or_dict
+        else:
+            _, params, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)
+        own = "actor.features_extractor."
+        saved_shared = any(
+            k.startswith(own) and not k.startswith(own + "head.") for k in params.get("policy", {})
+        )
+        if saved_shared and self.policy.actor_encoder == "tied":
+            self.policy_kwargs = {**self.policy_kwargs, "actor_encoder": "shared"}
+            self._setup_model()
+        super().set_parameters(params, exact_match=exact_match, device=device)
 
     def learn(  # noqa: PYI019 - typing.Self is Python 3.11+ (python_requires >=3.10)
         self: SelfMetricSAC,
