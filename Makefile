@@ -50,7 +50,7 @@ bench: install
 # Learning benchmark (docs/learning.md): state tasks x methods x 5 seeds, then a report; resumable.
 bench-learning: install
 	$(BIN)/python benchmarks/bench_learning.py state --out results/bench_learning/state
-	$(BIN)/python benchmarks/bench_learning.py pixels --out results/bench_learning/pixels --seeds 0 1 2
+	$(BIN)/python benchmarks/bench_learning.py pixels --out results/bench_learning/pixels_tied --seeds 0 1 2
 
 clean:
 	rm -rf $(VENV) *.egg-info
