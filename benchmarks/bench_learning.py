@@ -137,6 +137,9 @@ def run_one(job: dict) -> dict:
                 }
                 if model.replay_buffer.size() >= 2:
                     point.update(collapse_diagnostics(embeddings(model)))
+                objective = getattr(model, "objective", None)
+                if hasattr(objective, "current_angle_weight") and model._n_updates > 0:
+                    point["angle_weight"] = float(objective.current_angle_weight())  # RAP's k ("auto")
                 curve.append(point)
             return True
 

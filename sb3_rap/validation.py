@@ -319,7 +319,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "rap_coef": COEF,
     "dynamics_coef": COEF,
     "reward_coef": optional(COEF),
-    "angle_weight": optional(COEF),
+    "angle_weight": optional(Either((OneOf(("auto",)), COEF))),
     "reward_correction": FLAG,
     "learned_dynamics": FLAG,
     "next_state_distance": optional(OneOf(NEXT_STATE_DISTANCES)),

@@ -136,7 +136,7 @@ def test_diagnose_uses_the_distance_each_method_learns(algo):
     with torch.no_grad():
         z = policy.extract_features(data.observations, policy.encoder)
         if algo is RAPSAC:
-            d = rap_distance(z, z[j], model.objective.angle_weight)
+            d = rap_distance(z, z[j], model.objective.current_angle_weight())
             sigma = model.objective.reward_head(z)[1].mean()
             assert logs["reward_sigma_mean"] == pytest.approx(float(sigma), rel=1e-5)
         else:  # MICo's online distance to the target encoder's embedding

@@ -69,6 +69,7 @@ def _objective_batch(n=4, features=3, action_dim=2):
     "options",
     [
         {},
+        {"angle_weight": 10.0},
         {"reward_correction": False},
         {"learned_dynamics": False},
         {"next_state_distance": "w2", "huber": True, "angle_weight": 1e-6},
@@ -84,7 +85,9 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     batch = _objective_batch()
     total, logs = objective(batch)
 
-    k = options.get("angle_weight", 10.0)
+    # "auto" (the default): the first batch sets k = rms(r) / ((1 - gamma) pi / 2)
+    auto_k = batch.rewards.pow(2).mean().sqrt() / ((1 - 0.9) * math.pi / 2)
+    k = options.get("angle_weight", auto_k)
     mu_r, s_r = objective.reward_head(batch.z)
     mu_p, s_p = objective.dynamics_head(batch.z, batch.actions)
     # the next-state term's prediction: from phi(s), or from phi_bar(s) with next_state_encoder="target"
@@ -115,6 +118,27 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     assert logs["dynamics_loss"].item() == pytest.approx(expected_dyn.item(), rel=1e-5)
     expected_total = 0.5 * expected_rap + 1e-4 * expected_dyn + expected_reward
     assert total.item() == pytest.approx(expected_total.item(), rel=1e-5)
+
+
+def test_auto_angle_weight_follows_the_running_reward_rms():
+    """k = sqrt(running mean of r^2) / ((1 - gamma) pi / 2): the first batch sets it, later ones move it by
+    1 - momentum; evaluation mode does not move it; before any batch asking for it is a clear error."""
+    objective = RAPObjective(3, 2, hidden=8)
+    with pytest.raises(RuntimeError, match="train before measuring distances"):
+        objective.eval().current_angle_weight()
+    objective.train()
+    batch = _objective_batch()
+    batch.rewards = torch.full((4, 1), 2.0)  # mean r^2 = 4
+    objective(batch)
+    assert float(objective.current_angle_weight()) == pytest.approx(2.0 / (0.1 * math.pi / 2), rel=1e-6)
+    batch.rewards = torch.full((4, 1), -4.0)  # mean r^2 = 16: 0.99 * 4 + 0.01 * 16 = 4.12
+    objective(batch)
+    assert float(objective.current_angle_weight()) == pytest.approx(4.12**0.5 / (0.1 * math.pi / 2), rel=1e-6)
+    objective.eval()
+    objective(batch)
+    assert float(objective.current_angle_weight()) == pytest.approx(4.12**0.5 / (0.1 * math.pi / 2), rel=1e-6)
+    with pytest.raises(ValueError, match="'auto'"):
+        RAPObjective(3, 2, angle_weight="large")
 
 
 def test_rap_objective_trains_encoder_output_and_heads():
@@ -247,9 +271,9 @@ def test_reward_scale_std_divides_the_rap_target_rewards_by_their_running_std(mo
     monkeypatch.setattr(rap_module, "random_pairs", lambda n, device: perm)
     batch = _objective_batch()
     torch.manual_seed(0)
-    plain = RAPObjective(3, 2, hidden=8)
+    plain = RAPObjective(3, 2, hidden=8, angle_weight=10.0)
     torch.manual_seed(0)
-    scaled = RAPObjective(3, 2, hidden=8, reward_scale="std")
+    scaled = RAPObjective(3, 2, hidden=8, angle_weight=10.0, reward_scale="std")
     _, logs = scaled(batch)
     var = batch.rewards.var()
     assert scaled.reward_var.item() == pytest.approx(var.item())

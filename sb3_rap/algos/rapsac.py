@@ -14,8 +14,9 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 # What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
 # "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
-# a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
-# norms, so that Def. 5.4 can rank pairs by direction; the literal form broke learning (docs/learning.md).
+# a target as the text after Eq. 15 names it, and the angle weight k set in the metric's units ("auto":
+# the rewards' size over 1 - gamma), so that Def. 5.4 can lay pairs out by direction under LayerNorm;
+# the literal form broke learning (docs/learning.md).
 # "official": the authors' released code.
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
@@ -54,9 +55,12 @@ class RAPSAC(MetricSAC):
 
     ``preset="default"`` is the paper's loss with its next-state term computed as a target: the
     dynamics model predicts from the target encoder's phi_bar(s) (the text after Eq. 15 names
-    phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is k = 10 instead of 1e-5:
-    with the paper's k the distance reads only norms, cannot rank pairs (docs/learning.md, section 5)
-    and turns a LayerNorm embedding towards one direction on pixels (section 1b). A terminated
+    phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is ``"auto"``,
+    ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean square of the rewards, instead of
+    1e-5: a LayerNorm embedding's norms are all about n, so only ``k theta`` can tell pairs apart, and
+    it must reach the metric's scale, the rewards over 1 - gamma. With a k too small for the rewards
+    the distance reads only norms, cannot rank pairs (docs/learning.md, section 5) and turns the
+    embedding towards one direction (sections 1b, 1f). A terminated
     transition leads to the absorbing state (``absorbing_terminals``, section 1c).
     ``preset="paper"`` is Eq. 15 as printed (k = 1e-5), the prediction from the online phi(s) that
     the same loss trains; on Pendulum it learned, peaked and then collapsed (docs/learning.md).
@@ -71,7 +75,7 @@ class RAPSAC(MetricSAC):
     :param rap_coef: alpha_RAP, weight of the RAP loss (Table 2: 0.5)
     :param dynamics_coef: alpha_P, weight of the dynamics-head NLL (Table 2: 1e-4)
     :param reward_coef: weight of the reward-head NLL (preset)
-    :param angle_weight: k of the embedding distance, Def. 5.4 (preset)
+    :param angle_weight: k of the embedding distance, Def. 5.4, a number or "auto" (preset)
     :param reward_correction: subtract the reward variances of Eq. 11; False is the App. D.1 ablation
         "RAP w/o reward correction"
     :param learned_dynamics: next states from the dynamics head's means; False is the App. D.1 ablation
@@ -108,7 +112,7 @@ class RAPSAC(MetricSAC):
         rap_coef: float = RAP_DEFAULTS["rap_coef"],
         dynamics_coef: float = RAP_DEFAULTS["dynamics_coef"],
         reward_coef: float | None = None,
-        angle_weight: float | None = None,
+        angle_weight: float | str | None = None,
         reward_correction: bool = RAP_DEFAULTS["reward_correction"],
         learned_dynamics: bool = RAP_DEFAULTS["learned_dynamics"],
         next_state_distance: str | None = None,

@@ -73,7 +73,7 @@ def compare_to_exact(
     :param observations: observation of state s at row s, (S, ...)
     :param mdp: the MDP the observations render, for V^pi and the default exact metric
     :param distance: embedding distance; None for a metric method (RAPSAC, MICoSAC, DBCSAC), which
-        uses its objective's ``distance`` (RAPSAC: ``rap_distance(x, y, model.angle_weight)``)
+        uses its objective's ``distance`` (RAPSAC: ``rap_distance(x, y, k)`` with its current k)
     :param exact: the exact distance matrix to compare with; exact RAP (``rap_metric``) by default
     """
     if len(observations) != mdp.n_states:

@@ -30,7 +30,7 @@ def angle(x: Tensor, y: Tensor) -> Tensor:
     return torch.atan2(sin, cos).float()
 
 
-def rap_distance(x: Tensor, y: Tensor, k: float = 1e-5) -> Tensor:
+def rap_distance(x: Tensor, y: Tensor, k: float | Tensor = 1e-5) -> Tensor:
     """RAP's embedding distance, Def. 5.4 (the MICo approximation):
     ``d(x, y) = ||x||^2 + ||y||^2 + k * theta(x, y)``."""
     x, y = x.float(), y.float()

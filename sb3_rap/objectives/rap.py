@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor
 
@@ -34,7 +36,9 @@ class RAPObjective(AuxiliaryObjective):
     :param rap_coef: alpha_RAP
     :param dynamics_coef: alpha_P
     :param reward_coef: weight of the reward-head NLL
-    :param angle_weight: k of Def. 5.4
+    :param angle_weight: k of Def. 5.4, or "auto": k in the metric's units,
+        ``k = rms(r) / ((1 - gamma) * pi / 2)`` with rms(r) the running root mean square of the batch
+        rewards (see ``_auto_angle_weight``)
     :param reward_correction: subtract the reward variances (Eq. 11); False is the ablation
     :param learned_dynamics: next states from the dynamics head; False is the ablation
     :param next_state_distance: "rap" or "w2", see above
@@ -54,6 +58,8 @@ class RAPObjective(AuxiliaryObjective):
 
     learns_distance = True
     reward_var: Tensor  # the buffer of reward_scale="std"
+    reward_ms: Tensor  # the buffers of angle_weight="auto"
+    auto_gamma: Tensor
 
     def __init__(
         self,
@@ -62,7 +68,7 @@ class RAPObjective(AuxiliaryObjective):
         rap_coef: float = 0.5,
         dynamics_coef: float = 1e-4,
         reward_coef: float = 1.0,
-        angle_weight: float = 10.0,
+        angle_weight: float | str = "auto",
         reward_correction: bool = True,
         learned_dynamics: bool = True,
         next_state_distance: str = "rap",
@@ -85,6 +91,13 @@ class RAPObjective(AuxiliaryObjective):
             raise ValueError(
                 f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}"
             )
+        if (
+            angle_weight == "auto"
+        ):  # running mean of r^2 and the gamma it was seen with (negative: none yet), saved
+            self.register_buffer("reward_ms", torch.tensor(-1.0))
+            self.register_buffer("auto_gamma", torch.tensor(-1.0))
+        elif isinstance(angle_weight, str):
+            raise ValueError(f"angle_weight must be a number >= 0 or 'auto', got {angle_weight!r}")
         self.rap_coef = rap_coef
         self.dynamics_coef = dynamics_coef
         self.reward_coef = reward_coef
@@ -107,7 +120,36 @@ class RAPObjective(AuxiliaryObjective):
         )
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
-        return rap_distance(x, y, self.angle_weight)  # Def. 5.4
+        return rap_distance(x, y, self.current_angle_weight())  # Def. 5.4
+
+    def current_angle_weight(self) -> float | Tensor:
+        """k of Def. 5.4: the number given, or with "auto" a tensor set by the training batches so far
+        (read without a host synchronisation while training)."""
+        if self.angle_weight != "auto":
+            return float(self.angle_weight)
+        if not self.training and float(self.reward_ms) < 0:
+            raise RuntimeError(
+                "angle_weight='auto' is set from the training batches' rewards, and none has been seen yet: "
+                "train before measuring distances, or give angle_weight a number."
+            )
+        return self.reward_ms.clamp_min(1e-12).sqrt() / ((1.0 - self.auto_gamma) * math.pi / 2)
+
+    def _auto_angle_weight(self, rewards: Tensor, gamma: float, momentum: float = 0.99) -> None:
+        """Update the running mean of r^2 behind angle_weight="auto" (training mode only).
+
+        Why this k: with LayerNorm embeddings every ``||z||^2`` is about n, so the only part of Def. 5.4
+        that differs between pairs is ``k * theta``, in [0, k pi]; Eq. 15's fixed point puts distances
+        at the scale of the rewards over (1 - gamma). This k puts a typical pair at theta ~ pi / 2.
+        The root mean square, not the std: with terminations the absorbing state's reward is 0, so
+        the rewards' size relative to 0 is part of the metric (docs/learning.md section 1f).
+        """
+        if not self.training:
+            return
+        with torch.no_grad():
+            ms = rewards.float().pow(2).mean()
+            averaged = momentum * self.reward_ms + (1 - momentum) * ms
+            self.reward_ms.copy_(torch.where(self.reward_ms < 0, ms, averaged))
+            self.auto_gamma.fill_(gamma)
 
     def diagnostics(self, batch: DiagnosticBatch) -> dict[str, float]:
         """The learned distance's (see the base class), the reward head's mean sigma and the dynamics
@@ -163,13 +205,15 @@ class RAPObjective(AuxiliaryObjective):
         reward_loss = gaussian_nll(batch.rewards, mu_r, sigma_r)
         dynamics_loss = gaussian_nll(batch.z_next, mu_p, sigma_p)
 
-        j = random_pairs(z.shape[0], z.device)
-        d = self.distance(z, z[j])
-        d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
         r, s = batch.rewards.squeeze(-1), sigma_r.squeeze(-1)
         if self.reward_scale == "std":
             scale = self._reward_std(batch.rewards)
             r, s = r / scale, s / scale
+        if self.angle_weight == "auto":  # in the units of the rewards the target sees
+            self._auto_angle_weight(r, batch.gamma)
+        j = random_pairs(z.shape[0], z.device)
+        d = self.distance(z, z[j])
+        d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
         loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
 
         total = self.rap_coef * loss_rap + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
