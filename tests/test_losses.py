@@ -69,7 +69,7 @@ def _objective_batch(n=4, features=3, action_dim=2):
     "options",
     [
         {},
-        {"angle_weight": 10.0},
+        {"angle_weight": "auto"},
         {"reward_correction": False},
         {"learned_dynamics": False},
         {"next_state_distance": "w2", "huber": True, "angle_weight": 1e-6},
@@ -85,9 +85,9 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
     batch = _objective_batch()
     total, logs = objective(batch)
 
-    # "auto" (the default): the first batch sets k = rms(r) / ((1 - gamma) pi / 2)
+    # "auto": the first batch sets k = rms(r) / ((1 - gamma) pi / 2)
     auto_k = batch.rewards.pow(2).mean().sqrt() / ((1 - 0.9) * math.pi / 2)
-    k = options.get("angle_weight", auto_k)
+    k = auto_k if options.get("angle_weight") == "auto" else options.get("angle_weight", 10.0)
     mu_r, s_r = objective.reward_head(batch.z)
     mu_p, s_p = objective.dynamics_head(batch.z, batch.actions)
     # the next-state term's prediction: from phi(s), or from phi_bar(s) with next_state_encoder="target"
@@ -123,7 +123,7 @@ def test_rap_objective_matches_its_equations(monkeypatch, options):
 def test_auto_angle_weight_follows_the_running_reward_rms():
     """k = sqrt(running mean of r^2) / ((1 - gamma) pi / 2): the first batch sets it, later ones move it by
     1 - momentum; evaluation mode does not move it; before any batch asking for it is a clear error."""
-    objective = RAPObjective(3, 2, hidden=8)
+    objective = RAPObjective(3, 2, hidden=8, angle_weight="auto")
     with pytest.raises(RuntimeError, match="train before measuring distances"):
         objective.eval().current_angle_weight()
     objective.train()

@@ -45,7 +45,7 @@ def test_defaults_are_table_2_dmc_column():
     assert model.target_entropy == -1.0
     assert (model.tau, model.encoder_tau) == (0.01, 0.05)
     assert (model.target_update_interval, model.actor_update_interval) == (2, 2)
-    assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.5, 1e-4, "auto")
+    assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.5, 1e-4, 10.0)
     assert model.actor.log_std_bounds == (-10.0, 2.0)
     encoder = model.policy.encoder
     convs = [m for m in encoder.convs if isinstance(m, torch.nn.Conv2d)]
@@ -242,7 +242,7 @@ def test_save_load_round_trip_is_exact(tmp_path):
     )
     assert torch.equal(model.log_ent_coef, loaded.log_ent_coef)
     assert loaded.ent_coef_optimizer.param_groups[0]["lr"] == 1e-4
-    assert (loaded.encoder_tau, loaded.actor_update_interval, loaded.angle_weight) == (0.05, 2, "auto")
+    assert (loaded.encoder_tau, loaded.actor_update_interval, loaded.angle_weight) == (0.05, 2, 10.0)
 
     loaded.learn(60, reset_num_timesteps=False)  # continues
     assert loaded.num_timesteps == 140

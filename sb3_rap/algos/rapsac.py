@@ -14,9 +14,8 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 # What the presets change (RAP_SPEC.md sections 1 and 3, docs/learning.md); everything else is Table 2.
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
 # "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
-# a target as the text after Eq. 15 names it, and the angle weight k set in the metric's units ("auto":
-# the rewards' size over 1 - gamma), so that Def. 5.4 can lay pairs out by direction under LayerNorm;
-# the literal form broke learning (docs/learning.md).
+# a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
+# norms, so that Def. 5.4 can rank pairs by direction; the literal form broke learning (docs/learning.md).
 # "official": the authors' released code.
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
@@ -55,12 +54,12 @@ class RAPSAC(MetricSAC):
 
     ``preset="default"`` is the paper's loss with its next-state term computed as a target: the
     dynamics model predicts from the target encoder's phi_bar(s) (the text after Eq. 15 names
-    phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is ``"auto"``,
-    ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean square of the rewards, instead of
-    1e-5: a LayerNorm embedding's norms are all about n, so only ``k theta`` can tell pairs apart, and
-    it must reach the metric's scale, the rewards over 1 - gamma. With a k too small for the rewards
-    the distance reads only norms, cannot rank pairs (docs/learning.md, section 5) and turns the
-    embedding towards one direction (sections 1b, 1f). A terminated
+    phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is k = 10 instead of 1e-5:
+    with the paper's k the distance reads only norms, cannot rank pairs (docs/learning.md, section 5)
+    and turns a LayerNorm embedding towards one direction on pixels (section 1b).
+    ``angle_weight="auto"`` sets ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean
+    square of the rewards (section 1f: it met the state targets and collapsed on the pixel
+    Pendulum, whose rewards carry a large constant offset). A terminated
     transition leads to the absorbing state (``absorbing_terminals``, section 1c).
     ``preset="paper"`` is Eq. 15 as printed (k = 1e-5), the prediction from the online phi(s) that
     the same loss trains; on Pendulum it learned, peaked and then collapsed (docs/learning.md).

@@ -68,7 +68,7 @@ class RAPObjective(AuxiliaryObjective):
         rap_coef: float = 0.5,
         dynamics_coef: float = 1e-4,
         reward_coef: float = 1.0,
-        angle_weight: float | str = "auto",
+        angle_weight: float | str = 10.0,
         reward_correction: bool = True,
         learned_dynamics: bool = True,
         next_state_distance: str = "rap",
