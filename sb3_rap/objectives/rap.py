@@ -91,9 +91,7 @@ class RAPObjective(AuxiliaryObjective):
             raise ValueError(
                 f"next_state_distance must be one of {NEXT_STATE_DISTANCES}, got {next_state_distance!r}"
             )
-        if (
-            angle_weight == "auto"
-        ):  # running mean of r^2 and the gamma it was seen with (negative: none yet), saved
+        if angle_weight == "auto":  # running mean of r^2 and the gamma it was seen with (-1: none yet), saved
             self.register_buffer("reward_ms", torch.tensor(-1.0))
             self.register_buffer("auto_gamma", torch.tensor(-1.0))
         elif isinstance(angle_weight, str):
@@ -134,7 +132,7 @@ class RAPObjective(AuxiliaryObjective):
             )
         return self.reward_ms.clamp_min(1e-12).sqrt() / ((1.0 - self.auto_gamma) * math.pi / 2)
 
-    def _auto_angle_weight(self, rewards: Tensor, gamma: float, momentum: float = 0.99) -> None:
+    def _auto_angle_weight(self, rewards: Tensor, gamma: float) -> None:
         """Update the running mean of r^2 behind angle_weight="auto" (training mode only).
 
         Why this k: with LayerNorm embeddings every ``||z||^2`` is about n, so the only part of Def. 5.4
@@ -143,12 +141,8 @@ class RAPObjective(AuxiliaryObjective):
         The root mean square, not the std: with terminations the absorbing state's reward is 0, so
         the rewards' size relative to 0 is part of the metric (docs/learning.md section 1f).
         """
-        if not self.training:
-            return
-        with torch.no_grad():
-            ms = rewards.float().pow(2).mean()
-            averaged = momentum * self.reward_ms + (1 - momentum) * ms
-            self.reward_ms.copy_(torch.where(self.reward_ms < 0, ms, averaged))
+        if self.training:
+            self._update_running_mean(self.reward_ms, rewards.float().pow(2).mean())
             self.auto_gamma.fill_(gamma)
 
     def diagnostics(self, batch: DiagnosticBatch) -> dict[str, float]:
@@ -188,15 +182,20 @@ class RAPObjective(AuxiliaryObjective):
         both_alive = (alive * alive[j]).squeeze(-1) > 0
         return torch.where(both_alive, self.distance(x, x[j]), norms + norms[j])
 
-    def _reward_std(self, rewards: Tensor, momentum: float = 0.99) -> Tensor:
+    def _reward_std(self, rewards: Tensor) -> Tensor:
         """Running std of the batch rewards (exponential average of the variance; the first batch's
         variance to start), updated in training mode only; the std is floored at 1e-4 for constant rewards."""
         if self.training:
-            with torch.no_grad():
-                var = rewards.float().var()
-                averaged = momentum * self.reward_var + (1 - momentum) * var
-                self.reward_var.copy_(torch.where(self.reward_var < 0, var, averaged))
+            self._update_running_mean(self.reward_var, rewards.float().var())
         return self.reward_var.clamp_min(1e-8).sqrt()
+
+    @staticmethod
+    def _update_running_mean(buffer: Tensor, value: Tensor, momentum: float = 0.99) -> None:
+        """``buffer <- momentum * buffer + (1 - momentum) * value``, or ``value`` while the buffer is
+        still negative (nothing seen yet)."""
+        with torch.no_grad():
+            averaged = momentum * buffer + (1 - momentum) * value
+            buffer.copy_(torch.where(buffer < 0, value, averaged))
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
