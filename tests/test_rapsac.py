@@ -392,8 +392,6 @@ def test_bf16_losses_are_finite_and_close_to_fp32_on_the_same_batch(tmp_path, de
     for key, fp32 in runs[False].items():
         bf16 = runs[True][key]
         assert math.isfinite(bf16), key
-        if key == "rap_loss":  # Eq. 15 is quartic in the distances: compare on their scale
-            fp32, bf16 = fp32**0.25, bf16**0.25
         assert bf16 == pytest.approx(fp32, rel=0.1, abs=1e-3), (key, fp32, bf16)
 
 
