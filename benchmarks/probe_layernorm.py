@@ -3,7 +3,10 @@
 Trains one method on the pixel Pendulum with bench_learning's pixel settings and prints, every 250
 agent steps, on a replay batch of 256: ``||z||^2``, the squared norm of the mean embedding, the share of
 ``||z||^2`` in the 10% of dimensions with the largest LayerNorm gain, the LayerNorm's ``||bias||^2`` and
-mean gain, and the collapse diagnostics (docs/learning.md, section 1b).
+mean gain, and the collapse diagnostics (docs/learning.md, section 1b). For RAPSAC it also prints the two
+sides of Eq. 15 on random pairs: the mean angle theta of phi(s), of the dynamics model's predicted next
+states and ``||mu_P||^2``, the mean ``d - gamma d'`` and the mean reward term ``|r_i - r_j|``
+(docs/learning.md, section 1g).
 
     python benchmarks/probe_layernorm.py rapsac+angle_weight=1e-05 --seed 0 --steps 2500
 """
@@ -20,6 +23,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, PIXEL_KWARGS, evaluate, make_model
 from sb3_rap.nn.collapse import collapse_diagnostics
+from sb3_rap.nn.distances import angle
+from sb3_rap.objectives.rap import RAPObjective
 
 TASK = "PixelPendulum-natural-v0"
 
@@ -39,7 +44,29 @@ def layernorm_row(model, step: int) -> dict:
             "bias_norm2": float(norm.bias.pow(2).sum()),
             "gain_mean": float(norm.weight.mean()),
             **collapse_diagnostics(z),
+            **rap_terms(model, data, z),
         }
+
+
+def rap_terms(model, data, z) -> dict:
+    """Both sides of Eq. 15 on random pairs, without the reward correction (RAPSAC only)."""
+    objective = model.objective
+    if not isinstance(objective, RAPObjective):
+        return {}
+    z_target = model.policy.embed(data.observations, target=True).float()
+    mu_next = objective.dynamics_head(z_target, data.actions)[0]
+    j = th.randperm(z.shape[0])
+    d = objective.distance(z, z[j])
+    d_next = objective.distance(mu_next, mu_next[j])
+    rewards = data.rewards.squeeze(-1)
+    return {
+        "k": float(objective.current_angle_weight()),
+        "theta": float(angle(z, z[j]).mean()),
+        "theta_next": float(angle(mu_next, mu_next[j]).mean()),
+        "mu_next_norm2": float(mu_next.pow(2).sum(1).mean()),
+        "d_minus_gamma_d_next": float((d - model.gamma * d_next).mean()),
+        "reward_gap": float((rewards - rewards[j]).abs().mean()),
+    }
 
 
 def main() -> None:
