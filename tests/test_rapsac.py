@@ -263,16 +263,15 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
 
 @pytest.mark.parametrize(
     "preset, next_state_encoder, residual",
-    [("default", "target", False), ("paper", "online", False), ("official", "online", False)],
+    [("default", "target", True), ("paper", "online", False), ("official", "online", False)],
 )
 def test_presets_choose_the_next_state_encoder(preset, next_state_encoder, residual):
     model = tiny_rapsac(preset=preset)
     assert (model.next_state_encoder, model.residual_dynamics) == (next_state_encoder, residual)
     assert model.objective.needs_target_embedding == (next_state_encoder == "target")
     assert model.objective.dynamics_head.residual is residual
-    assert tiny_rapsac(
-        preset=preset, next_state_encoder="online", residual_dynamics=True
-    ).objective.dynamics_head.residual
+    overridden = tiny_rapsac(preset=preset, next_state_encoder="online", residual_dynamics=not residual)
+    assert overridden.objective.dynamics_head.residual is not residual
 
 
 def test_official_preset_values_and_override():

@@ -15,7 +15,8 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 # "paper": Eq. 15 as printed, the dynamics model reading the online phi(s) that is being trained.
 # "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
 # a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
-# norms, so that Def. 5.4 can rank pairs by direction; the literal form broke learning (docs/learning.md).
+# norms, so that Def. 5.4 can rank pairs by direction, and a dynamics head that predicts the embedding's
+# change, so that its first predictions are not the origin; the literal form broke learning (docs/learning.md).
 # "official": the authors' released code.
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
@@ -32,7 +33,12 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
 )
 PRESETS: dict[str, dict[str, Any]] = {
     "default": _DEFAULT_PRESET,
-    "paper": {**_DEFAULT_PRESET, "angle_weight": 1e-5, "next_state_encoder": "online"},
+    "paper": {
+        **_DEFAULT_PRESET,
+        "angle_weight": 1e-5,
+        "next_state_encoder": "online",
+        "residual_dynamics": False,
+    },
     "official": {
         **_DEFAULT_PRESET,
         "angle_weight": 1e-6,
@@ -43,6 +49,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "critic_loss": "huber",
         "max_grad_norm": 40.0,
         "next_state_encoder": "online",
+        "residual_dynamics": False,
     },
 }
 
@@ -56,7 +63,9 @@ class RAPSAC(MetricSAC):
     dynamics model predicts from the target encoder's phi_bar(s) (the text after Eq. 15 names
     phi_bar as the stop-gradient copy), and the angle weight of Def. 5.4 is k = 10 instead of 1e-5:
     with the paper's k the distance reads only norms, cannot rank pairs (docs/learning.md, section 5)
-    and turns a LayerNorm embedding towards one direction on pixels (section 1b).
+    and turns a LayerNorm embedding towards one direction on pixels (section 1b). Its dynamics head
+    predicts the change of the embedding (``residual_dynamics``): an untrained plain head predicts
+    next states near the origin, and the first RAP targets then pull every pair together (section 1g).
     ``angle_weight="auto"`` sets ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean
     square of the rewards (section 1f: it met the state targets and collapsed on the pixel
     Pendulum, whose rewards carry a large constant offset). A terminated
@@ -84,9 +93,9 @@ class RAPSAC(MetricSAC):
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
     :param residual_dynamics: the dynamics head predicts the change of the embedding,
-        ``mu_P = z + MLP(z, a)`` (this project's variant); False (every preset) is the plain MLP of the
-        paper and the released code (docs/learning.md: with the released init and the target
-        next-state term the plain head keeps its conv units alive on pixels)
+        ``mu_P = z + MLP(z, a)`` (ours; preset "default"); False ("paper", "official") is the plain MLP
+        of the paper and the released code, whose untrained predictions near the origin make the first
+        RAP targets pull every pair together (docs/learning.md, section 1g)
     :param next_state_encoder: the encoder that embeds s for the dynamics model's next-state
         prediction in the RAP target: "target" phi_bar(s) (preset "default") or "online" phi(s)
         ("paper", "official")

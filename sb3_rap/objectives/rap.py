@@ -76,7 +76,7 @@ class RAPObjective(AuxiliaryObjective):
         hidden: int = HIDDEN,
         reward_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         dynamics_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
-        residual_dynamics: bool = False,
+        residual_dynamics: bool = True,
         next_state_encoder: str = "target",
         absorbing_terminals: bool = True,
         reward_scale: str = "none",
