@@ -61,7 +61,9 @@ def make_encoder(observation: str) -> torch.nn.Module:
 
 def make_objective(name: str, k: float):
     if name == "rap":
-        return RAPObjective(FEATURES, 2, angle_weight=k, hidden=HIDDEN), partial(rap_distance, k=k)
+        # the paper's plain dynamics head (docs/learning.md section 5 was measured with it)
+        objective = RAPObjective(FEATURES, 2, angle_weight=k, hidden=HIDDEN, residual_dynamics=False)
+        return objective, partial(rap_distance, k=k)
     return MICoObjective(beta=k), partial(mico_distance, beta=k)
 
 

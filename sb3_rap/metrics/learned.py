@@ -132,7 +132,10 @@ def train_rap_encoder(
     obs = torch.as_tensor(observations, dtype=torch.float32)
     space = gym.spaces.Box(-np.inf, np.inf, tuple(obs.shape[1:]), np.float32)
     encoder = VectorEncoder(space, features_dim, hidden=(hidden,))
-    objective = RAPObjective(features_dim, mdp.n_actions, angle_weight=angle_weight, hidden=hidden)
+    # the paper's plain dynamics head, with which docs/learning.md section 5 was measured
+    objective = RAPObjective(
+        features_dim, mdp.n_actions, angle_weight=angle_weight, hidden=hidden, residual_dynamics=False
+    )
     return train_metric_encoder(
         mdp,
         encoder,
