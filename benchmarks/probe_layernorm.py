@@ -49,7 +49,8 @@ def layernorm_row(model, step: int) -> dict:
 
 
 def rap_terms(model, data, z) -> dict:
-    """Both sides of Eq. 15 on random pairs, without the reward correction (RAPSAC only)."""
+    """Both sides of Eq. 15 on random pairs, without the reward correction or absorbing states (RAPSAC
+    only); the next states are predicted from phi_bar(s), the default preset's next-state encoder."""
     objective = model.objective
     if not isinstance(objective, RAPObjective):
         return {}
