@@ -187,6 +187,18 @@ def reference_returns(task: str, episodes: int, env_kwargs: dict) -> dict:
     return {"random": random_return, "best_constant": constant}
 
 
+def record_grid(path: Path, args: argparse.Namespace) -> dict:
+    """Write the grid's arguments to ``path``; a grid resumed or extended in the same folder keeps
+    the union of the seeds and methods run there, in their first order (the t-SNE reads the first seed)."""
+    grid = vars(args).copy()
+    if path.exists():
+        previous = json.loads(path.read_text())
+        for key in ("seeds", "methods"):
+            grid[key] = list(dict.fromkeys((previous.get(key) or []) + (grid[key] or [])))
+    path.write_text(json.dumps(grid, indent=1, default=str))
+    return grid
+
+
 def run_grid(
     args: argparse.Namespace,
     tasks,
@@ -198,7 +210,7 @@ def run_grid(
     """:param env_kwargs: keyword arguments of each task's env (by task id; none for a task not in it)"""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "grid.json").write_text(json.dumps(vars(args), indent=1, default=str))
+    first_seed = record_grid(out / "grid.json", args)["seeds"][0]
     jobs = []  # seed-major, so that a grid cut short holds whole seeds of every task and method
     for seed in args.seeds:
         for task in tasks:
@@ -217,7 +229,7 @@ def run_grid(
                             env_kwargs=env_kwargs.get(task, {}),
                             eval_env_kwargs=eval_env_kwargs,
                             path=str(path),
-                            save_model=bool(eval_env_kwargs) and seed == args.seeds[0],
+                            save_model=bool(eval_env_kwargs) and seed == first_seed,
                         )
                     )
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
