@@ -23,6 +23,10 @@ The breakdown comes from timing wrappers put around the pieces of the training e
 
     MUJOCO_GL=egl python benchmarks/bench_learn.py                       # 100 random + 50 update steps
     MUJOCO_GL=egl python benchmarks/bench_learn.py --learning-starts 200 --updates 200
+    MUJOCO_GL=egl python benchmarks/bench_learn.py --device cuda         # the models on a GPU
+
+On CUDA each timed piece waits for the device's queued work before its timer stops, so the update's
+GPU time is counted in the update and not in whatever runs next.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.monitor import Monitor
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
+from common import check_device, synchronize
 from sb3_rap import RAPSAC
 from sb3_rap.callbacks import DistractionEvalCallback
 
@@ -72,6 +77,7 @@ class Stopwatch:
             try:
                 return inner(*args, **kwargs)
             finally:
+                synchronize()
                 self.seconds[name] += time.perf_counter() - start
 
         setattr(owner, attr, timed)
@@ -109,6 +115,7 @@ def timed_learn(
     steps = args.learning_starts + args.updates
     start = time.perf_counter()
     model.learn(steps, callback=callback, log_interval=1)
+    synchronize()
     total = time.perf_counter() - start
     s = watch.seconds
     pieces = {
@@ -136,14 +143,16 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=50, help="agent steps with one gradient step each")
     parser.add_argument("--eval-episodes", type=int, default=1)
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
+    parser.add_argument("--device", default="cpu", help="torch device of every variant, e.g. cuda")
     args = parser.parse_args()
+    check_device(args.device)
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     steps = args.learning_starts + args.updates
-    common = dict(buffer_size=steps, learning_starts=args.learning_starts, seed=0, device="cpu")
+    common = dict(buffer_size=steps, learning_starts=args.learning_starts, seed=0, device=args.device)
 
     print(
-        f"torch {torch.__version__}, {torch.get_num_threads()} threads, {ENV_ID} 84x84, "
+        f"torch {torch.__version__}, {args.device}, {torch.get_num_threads()} threads, {ENV_ID} 84x84, "
         f"{args.learning_starts} random + {args.updates} update steps, {args.eval_episodes} eval episode(s)"
     )
     for fast_render in (False, True):

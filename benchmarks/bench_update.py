@@ -13,6 +13,7 @@ Variants, all on the same buffer stream (random 3x84x84 frames stacked to 9x84x8
 
     python benchmarks/bench_update.py                    # 3 warm-up + 5 timed steps x 3 rounds
     python benchmarks/bench_update.py --steps 10 --rounds 5
+    python benchmarks/bench_update.py --device cuda      # on a GPU (bf16 autocast on CUDA)
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import argparse
 import torch
 from stable_baselines3 import SAC
 
-from common import ImageSpaces, fill, make_transitions, ratio_table, time_rounds
+from common import ImageSpaces, check_device, fill, make_transitions, ratio_table, time_rounds
 from sb3_rap import RAPSAC, PixelSAC
 from sb3_rap.nn.encoders import PixelEncoder
 
@@ -38,9 +39,9 @@ class NCHWPixelEncoder(PixelEncoder):
         return self.convs(observations.contiguous())
 
 
-def variants(env: ImageSpaces, buffer: int) -> dict:
+def variants(env: ImageSpaces, buffer: int, device: str) -> dict:
     naive = dict(optimizer_kwargs={}, features_extractor_class=NCHWPixelEncoder)
-    common = dict(buffer_size=buffer, seed=0, device="cpu")
+    common = dict(buffer_size=buffer, seed=0, device=device)
     return {
         "SB3 SAC CnnPolicy": lambda: SAC("CnnPolicy", env, batch_size=128, **common),
         "RAPSAC naive fp32": lambda: RAPSAC("CnnPolicy", env, policy_kwargs=naive, **common),
@@ -63,13 +64,17 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--buffer", type=int, default=512)
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
+    parser.add_argument("--device", default="cpu", help="torch device of every variant, e.g. cuda")
     args = parser.parse_args()
+    check_device(args.device)
     if args.threads is not None:
         torch.set_num_threads(args.threads)
 
     env = ImageSpaces(84, 6)
     transitions = make_transitions(args.buffer, 84, 6)
-    models = {name: fill(make(), transitions) for name, make in variants(env, args.buffer).items()}
+    models = {
+        name: fill(make(), transitions) for name, make in variants(env, args.buffer, args.device).items()
+    }
     for model in models.values():
         model.train(gradient_steps=args.warmup, batch_size=128)
     runs = {
@@ -78,7 +83,7 @@ def main() -> None:
     rates = time_rounds(runs, args.steps, args.rounds)
 
     print(
-        f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch 128, 9x84x84, "
+        f"torch {torch.__version__}, {args.device}, {torch.get_num_threads()} threads, batch 128, 9x84x84, "
         f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} rounds (median)"
     )
     print(ratio_table(rates, "SB3 SAC CnnPolicy"))

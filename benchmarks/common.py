@@ -8,6 +8,7 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+import torch
 from stable_baselines3.common.logger import Logger
 
 
@@ -49,6 +50,22 @@ def fill(model, transitions: dict[str, np.ndarray]):
     return model
 
 
+def check_device(device: str) -> str:
+    """``device``, or an error where it names CUDA on a machine without one (SB3 would fall back to the
+    CPU silently, and the figures would be labelled with the wrong device)."""
+    if torch.device(device).type == "cuda" and not torch.cuda.is_available():
+        raise SystemExit(
+            f"--device {device}: torch sees no CUDA device here; run on a GPU machine or use --device cpu"
+        )
+    return device
+
+
+def synchronize() -> None:
+    """Wait for queued CUDA work, so that a timer read after it counts that work (a no-op on CPU)."""
+    if torch.cuda.is_initialized():
+        torch.cuda.synchronize()
+
+
 def time_rounds(
     runs: dict[str, Callable[[], None]], steps: int, rounds: int
 ) -> dict[str, tuple[float, float]]:
@@ -61,6 +78,7 @@ def time_rounds(
         for name in names[r % len(names) :] + names[: r % len(names)]:
             start, cpu_start = time.perf_counter(), time.process_time()
             runs[name]()
+            synchronize()
             wall[name].append(steps / (time.perf_counter() - start))
             cpu[name].append(steps / (time.process_time() - cpu_start))
     return {name: (statistics.median(wall[name]), statistics.median(cpu[name])) for name in names}
