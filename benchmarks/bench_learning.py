@@ -52,7 +52,7 @@ PIXEL_KWARGS = dict(
     learning_starts=1000,
     batch_size=128,
     buffer_size=100_000,
-    mixed_precision=True,
+    mixed_precision="auto",  # bf16 where the CPU has AMX or AVX512-BF16; fp32 where bf16 is emulated (slow)
     policy_kwargs=dict(net_arch=[256, 256], features_extractor_kwargs=dict(features_dim=50, channels=32)),
 )
 

@@ -195,8 +195,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--bf16",
         action=argparse.BooleanOptionalAction,
-        default=True,
-        help="bf16 autocast for the updates (--no-bf16: the fp32 reference)",
+        default="auto",
+        help="bf16 autocast for the updates (--no-bf16: the fp32 reference; auto: bf16 where the CPU has "
+        "AMX or AVX512-BF16 or the GPU bf16, fp32 elsewhere)",
     )
     p.add_argument(
         "--out", default="results/demo", help="folder for rapsac.zip, result.json, curve.png and episode.gif"

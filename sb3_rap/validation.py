@@ -306,7 +306,7 @@ ALGORITHM_RULES: dict[str, Rule] = {
     "aux_update": OneOf(("separate", "joint")),
     "critic_loss": OneOf(("mse", "huber")),
     "max_grad_norm": optional(Real(0.0, open_low=True, infinite=True)),
-    "mixed_precision": FLAG,
+    "mixed_precision": Either((FLAG, OneOf(("auto",))), "True, False or 'auto'"),
     "weight_init": OneOf(WEIGHT_INITS),
     "stats_window_size": POSITIVE_INT,
     "tensorboard_log": optional(PATH),

@@ -61,7 +61,10 @@ REFUSED = {
     "rap_coef": (tiny(rap_coef=-1), "rap_coef must be a finite number >= 0, got -1"),
     "dynamics_coef": (tiny(dynamics_coef=math.nan), "dynamics_coef must be a finite number >= 0, got nan"),
     "head_hidden": (tiny(head_hidden=0), "head_hidden must be an integer >= 1, got 0"),
-    "mixed_precision": (tiny(mixed_precision="yes"), "mixed_precision must be True or False, got 'yes'"),
+    "mixed_precision": (
+        tiny(mixed_precision="yes"),
+        "mixed_precision must be True, False or 'auto', got 'yes'",
+    ),
     "mico_weight": (
         tiny(MICoSAC, mico_weight=-1),
         "MICoSAC: mico_weight must be a finite number >= 0, got -1",

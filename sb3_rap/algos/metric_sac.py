@@ -27,6 +27,7 @@ from stable_baselines3.common.utils import polyak_update
 from sb3_rap.algos.policies import BoundedActor, MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.buffers import FrameStackReplayBuffer
 from sb3_rap.nn.init import initialise
+from sb3_rap.nn.precision import uses_bf16
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
 from sb3_rap.validation import (
     ALGORITHM_RULES,
@@ -85,7 +86,9 @@ class MetricSAC(SAC):
         critic's Adam (cheaper; the larger loss then dominates the encoder's normalised steps)
     :param critic_loss: "mse" (paper) or "huber" (the released code)
     :param max_grad_norm: clip the critic/encoder gradient norm (None: no clipping)
-    :param mixed_precision: run the forward passes under bf16 autocast (fp32 is the reference)
+    :param mixed_precision: run the forward passes under bf16 autocast (fp32 is the reference);
+        "auto": bf16 where the device computes it natively (a CPU with AMX or AVX512-BF16, CUDA with
+        bf16), fp32 elsewhere, decided again on the machine that loads the model
     :param weight_init: "orthogonal" (default, the released RAP code's: orthogonal Linear,
         delta-orthogonal Conv2d, zero biases, for the policy and the objective's heads) or "torch"
         (PyTorch's defaults)
@@ -141,7 +144,7 @@ class MetricSAC(SAC):
         aux_update: str = "separate",
         critic_loss: str = "mse",
         max_grad_norm: float | None = None,
-        mixed_precision: bool = False,
+        mixed_precision: bool | str = False,
         weight_init: str = "orthogonal",
         initial_updates: int = 0,
         stats_window_size: int = 100,
@@ -302,8 +305,13 @@ class MetricSAC(SAC):
         return super().learn(total_timesteps, callback, log_interval, name, reset_num_timesteps, progress_bar)
 
     # ------------------------------------------------------------------ update
+    @property
+    def bf16_autocast(self) -> bool:
+        """Whether the updates run under bf16 autocast on this model's device (``mixed_precision``)."""
+        return uses_bf16(self.mixed_precision, self.device)
+
     def _autocast(self) -> contextlib.AbstractContextManager:
-        if not self.mixed_precision:
+        if not self.bf16_autocast:
             return contextlib.nullcontext()
         return th.autocast(device_type=self.device.type, dtype=th.bfloat16)
 

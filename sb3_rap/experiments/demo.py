@@ -26,7 +26,7 @@ def run_demo(
     image_size: int = 84,
     eval_episodes: int = 3,
     seed: int = 0,
-    bf16: bool = True,
+    bf16: bool | str = "auto",
     out: str | Path = "results/demo",
 ) -> dict[str, Any]:
     """Train, evaluate on ``split="eval"``, print the result and save ``rapsac.zip`` and ``result.json``.
@@ -37,7 +37,8 @@ def run_demo(
     :param image_size: rendered frames are N x N pixels
     :param eval_episodes: evaluation episodes on the held-out footage
     :param seed: seed of the model and the envs
-    :param bf16: bf16 autocast for the updates (False: the fp32 reference)
+    :param bf16: bf16 autocast for the updates: True, False (the fp32 reference) or "auto" (bf16 where
+        the CPU or GPU computes it natively, sb3_rap.nn.precision)
     :param out: folder for ``rapsac.zip`` and ``result.json``
     :return: the result (also in ``out/result.json``)
     """
@@ -57,7 +58,7 @@ def run_demo(
     print(
         f"training RAPSAC on {env_id} ({image_size}x{image_size}, action repeat "
         f"{env.get_wrapper_attr('action_repeat')}) for {timesteps} agent steps on {model.device}"
-        f"{' with bf16 autocast' if bf16 else ''}"
+        f" with {'bf16 autocast' if model.bf16_autocast else 'fp32'}"
     )
     start = time.perf_counter()
     model.learn(timesteps, progress_bar=True)
@@ -80,6 +81,7 @@ def run_demo(
         "eval_return_mean": float(mean),
         "eval_return_std": float(std),
         "random_policy_return_mean": random_mean,
+        "bf16_autocast": model.bf16_autocast,
         "train_seconds": round(train_seconds, 1),
         "torch": torch.__version__,
     }
