@@ -22,6 +22,7 @@ from scipy.stats import spearmanr
 
 from sb3_rap.metrics import (
     chain_world,
+    exact_benchmark_rap_objective,
     pairwise_distances,
     rap_metric,
     shift_mico_metric,
@@ -30,7 +31,6 @@ from sb3_rap.metrics import (
 from sb3_rap.nn.distances import mico_distance, rap_distance
 from sb3_rap.nn.encoders import PixelEncoder, VectorEncoder
 from sb3_rap.objectives.mico import MICoObjective
-from sb3_rap.objectives.rap import RAPObjective
 
 N_STATES, IMAGE = 10, 16
 # Reward noise std falls from 12 in state 0 to 0 in state 9: E|r_i - r_j| (shift-MICo) is inflated
@@ -61,9 +61,7 @@ def make_encoder(observation: str) -> torch.nn.Module:
 
 def make_objective(name: str, k: float):
     if name == "rap":
-        # the paper's plain dynamics head (docs/learning.md section 5 was measured with it)
-        objective = RAPObjective(FEATURES, 2, angle_weight=k, hidden=HIDDEN, residual_dynamics=False)
-        return objective, partial(rap_distance, k=k)
+        return exact_benchmark_rap_objective(FEATURES, 2, k, HIDDEN), partial(rap_distance, k=k)
     return MICoObjective(beta=k), partial(mico_distance, beta=k)
 
 

@@ -7,7 +7,14 @@ import pytest
 import torch
 
 from sb3_rap import RAPSAC
-from sb3_rap.metrics import chain_world, compare_to_exact, pairwise_distances, rap_metric, train_rap_encoder
+from sb3_rap.metrics import (
+    chain_world,
+    compare_to_exact,
+    exact_benchmark_rap_objective,
+    pairwise_distances,
+    rap_metric,
+    train_rap_encoder,
+)
 from sb3_rap.nn.distances import rap_distance
 
 
@@ -81,3 +88,9 @@ def test_rap_loss_alone_learns_the_exact_rap_ranking(one_thread):
     encoder = train_rap_encoder(mdp, obs, steps=2000, angle_weight=10.0, seed=0)
     result = compare_to_exact(encoder, obs, mdp, distance=distance)
     assert result.spearman > 0.9 > untrained.spearman
+
+
+def test_the_exact_benchmark_keeps_the_paper_plain_dynamics_head():
+    # docs/learning.md section 5 was measured with it; RAPSAC's default head is residual
+    objective = exact_benchmark_rap_objective(features_dim=8, n_actions=2, angle_weight=10.0, hidden=16)
+    assert not objective.dynamics_head.residual and objective.angle_weight == 10.0

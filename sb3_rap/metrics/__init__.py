@@ -5,6 +5,7 @@ from sb3_rap.metrics.bisimulation import bisimulation_metric, bisimulation_opera
 from sb3_rap.metrics.learned import (
     LearnedComparison,
     compare_to_exact,
+    exact_benchmark_rap_objective,
     pairwise_distances,
     train_metric_encoder,
     train_rap_encoder,
@@ -30,6 +31,7 @@ __all__ = [
     "bisimulation_operator",
     "chain_world",
     "compare_to_exact",
+    "exact_benchmark_rap_objective",
     "expected_abs_reward_gap",
     "expected_next_states",
     "fixed_point",

@@ -132,10 +132,7 @@ def train_rap_encoder(
     obs = torch.as_tensor(observations, dtype=torch.float32)
     space = gym.spaces.Box(-np.inf, np.inf, tuple(obs.shape[1:]), np.float32)
     encoder = VectorEncoder(space, features_dim, hidden=(hidden,))
-    # the paper's plain dynamics head, with which docs/learning.md section 5 was measured
-    objective = RAPObjective(
-        features_dim, mdp.n_actions, angle_weight=angle_weight, hidden=hidden, residual_dynamics=False
-    )
+    objective = exact_benchmark_rap_objective(features_dim, mdp.n_actions, angle_weight, hidden)
     return train_metric_encoder(
         mdp,
         encoder,
@@ -146,6 +143,16 @@ def train_rap_encoder(
         batch_size=batch_size,
         encoder_tau=encoder_tau,
         seed=seed,
+    )
+
+
+def exact_benchmark_rap_objective(
+    features_dim: int, n_actions: int, angle_weight: float, hidden: int
+) -> RAPObjective:
+    """The RAP objective of the learned-against-exact comparison: ``RAPSAC``'s default loss with the
+    paper's plain dynamics head, with which docs/learning.md section 5 was measured."""
+    return RAPObjective(
+        features_dim, n_actions, angle_weight=angle_weight, hidden=hidden, residual_dynamics=False
     )
 
 
