@@ -324,6 +324,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "learned_dynamics": FLAG,
     "next_state_distance": optional(OneOf(NEXT_STATE_DISTANCES)),
     "rap_huber": optional(FLAG),
+    "signed_square": FLAG,
     "reward_sigma_bounds": optional(SIGMA_BOUNDS),
     "dynamics_sigma_bounds": SIGMA_BOUNDS,
     "residual_dynamics": optional(FLAG),

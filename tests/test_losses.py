@@ -40,6 +40,23 @@ def test_rap_loss_hand_values():
     assert rap_loss(d, d_next, r_i, r_j, s_i, s_j, 0.5, huber=True).item() == pytest.approx((0.75 + 0.5) / 2)
 
 
+def test_rap_loss_signed_square_has_only_the_operators_root():
+    # gamma = 0.5, d_next = 6, Delta r = 2, no sigma: target 4.
+    # d = 1: x = 1 - 3 = -2 is Eq. 15's second root, (4 - 4)^2 = 0; signed: (-4 - 4)^2 = 64
+    # d = 5: x = +2 is the operator's root, 0 in both forms
+    d_next, r_i, r_j, s = torch.tensor([6.0, 6.0]), torch.tensor([2.0, 2.0]), torch.zeros(2), torch.zeros(2)
+    d = torch.tensor([1.0, 5.0], requires_grad=True)
+    assert rap_loss(d, d_next, r_i, r_j, s, s, 0.5).item() == pytest.approx(0.0)
+    signed = rap_loss(d, d_next, r_i, r_j, s, s, 0.5, signed_square=True)
+    assert signed.item() == pytest.approx(64 / 2)
+    # from x = -2 the signed loss raises d: d/dd of (x|x| - 4)^2 / 2 = (x|x| - 4) * 2|x| = -8 * 4 = -32
+    signed.backward()
+    assert d.grad.tolist() == pytest.approx([-32.0, 0.0])
+    # where x >= 0 both forms agree: pair 1 of the hand values above, (4 - 2.75)^2
+    one = [torch.tensor([v]) for v in (3.0, 2.0, 1.0, -1.0, 0.5, 1.0)]
+    assert rap_loss(*one, 0.5, signed_square=True).item() == pytest.approx(1.5625)
+
+
 def test_rap_loss_gradient_flows_only_through_d():
     d = torch.tensor([3.0], requires_grad=True)
     d_next = torch.tensor([2.0], requires_grad=True)

@@ -249,7 +249,9 @@ def test_save_load_round_trip_is_exact(tmp_path):
 
 
 def test_save_load_keeps_preset_and_ablation_options(tmp_path):
-    model = tiny_rapsac(preset="official", reward_correction=False, learned_dynamics=False)
+    model = tiny_rapsac(
+        preset="official", reward_correction=False, learned_dynamics=False, signed_square=True
+    )
     model.save(tmp_path / "m.zip")
     loaded = RAPSAC.load(tmp_path / "m.zip", device="cpu")
     assert (loaded.angle_weight, loaded.next_state_distance, loaded.rap_huber) == (1e-6, "w2", True)
@@ -259,6 +261,7 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
         (1e-4, 1.0),
     )
     assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
+    assert loaded.objective.signed_square is True and tiny_rapsac().objective.signed_square is False
 
 
 @pytest.mark.parametrize(

@@ -90,6 +90,9 @@ class RAPSAC(MetricSAC):
         "RAP w/o learned dynamics" (target encoder on the sampled next observation)
     :param next_state_distance: "rap" (RAP distance of predicted means) or "w2" (preset)
     :param rap_huber: smooth-L1 RAP loss instead of squared (preset)
+    :param signed_square: fit ``x |x|`` with ``x = d - gamma d'`` instead of Eq. 15's ``x^2`` (ours, an
+        option): ``x^2 = target`` also holds at ``x = -sqrt(target)``, which is not the operator's
+        root (docs/learning.md section 1h)
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
     :param residual_dynamics: the dynamics head predicts the change of the embedding,
@@ -125,6 +128,7 @@ class RAPSAC(MetricSAC):
         learned_dynamics: bool = RAP_DEFAULTS["learned_dynamics"],
         next_state_distance: str | None = None,
         rap_huber: bool | None = None,
+        signed_square: bool = RAP_DEFAULTS["signed_square"],
         reward_sigma_bounds: tuple[float, float] | None = None,
         dynamics_sigma_bounds: tuple[float, float] = RAP_DEFAULTS["dynamics_sigma_bounds"],
         residual_dynamics: bool | None = None,
@@ -172,6 +176,7 @@ class RAPSAC(MetricSAC):
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
         self.rap_huber = resolved["rap_huber"]
+        self.signed_square = signed_square
         self.reward_coef = resolved["reward_coef"]
         self.reward_sigma_bounds = tuple(resolved["reward_sigma_bounds"])
         if _init_setup_model:
@@ -189,6 +194,7 @@ class RAPSAC(MetricSAC):
             learned_dynamics=self.learned_dynamics,
             next_state_distance=self.next_state_distance,
             huber=self.rap_huber,
+            signed_square=self.signed_square,
             hidden=self.head_hidden,
             reward_sigma_bounds=self.reward_sigma_bounds,
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,

@@ -27,10 +27,17 @@ def rap_loss(
     gamma: float,
     reward_correction: bool = True,
     huber: bool = False,
+    signed_square: bool = False,
 ) -> Tensor:
     """RAP loss, Eq. 15 (policy-dependent form Eq. 23):
 
     ``mean[ ((d - gamma * d_next)^2 - (|r_i - r_j|^2 - sigma_i^2 - sigma_j^2))^2 ]``
+
+    Eq. 15 squares Eq. 12's ``x = d - gamma * d_next = |E r_i - E r_j|`` so that the reward variances can
+    correct the sampled gap, and ``x^2 = target`` then has two roots. Only ``x = +sqrt(target)``
+    (``d >= gamma d_next``) is the operator's; from ``x < 0`` descent goes to ``x = -sqrt(target)``,
+    shrinking ``d`` below ``gamma d_next``. ``signed_square`` fits ``x |x|`` instead: the same loss for
+    ``x >= 0``, the one root ``+sqrt(target)`` for a positive target.
 
     :param d: embedding distance d(phi(s_i), phi(s_j)) (carries the encoder gradient)
     :param d_next: distance of the expected next states; a target, detached here
@@ -41,8 +48,10 @@ def rap_loss(
     :param gamma: discount
     :param reward_correction: subtract the variances (Eq. 11); False is App. D.1's ablation
     :param huber: smooth-L1 instead of the square (the released code's choice)
+    :param signed_square: fit ``x |x|`` instead of ``x^2`` (ours: the operator's root only)
     """
-    lhs = (d.float() - gamma * d_next.detach().float()).pow(2)
+    x = d.float() - gamma * d_next.detach().float()
+    lhs = x * x.abs() if signed_square else x.pow(2)
     target = (r_i.float() - r_j.float()).pow(2)
     if reward_correction:
         target = target - sigma_i.detach().float().pow(2) - sigma_j.detach().float().pow(2)

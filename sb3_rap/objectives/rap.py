@@ -43,6 +43,7 @@ class RAPObjective(AuxiliaryObjective):
     :param learned_dynamics: next states from the dynamics head; False is the ablation
     :param next_state_distance: "rap" or "w2", see above
     :param huber: smooth-L1 instead of the squared RAP loss
+    :param signed_square: fit ``x |x|``, ``x = d - gamma d'``, instead of Eq. 15's ``x^2`` (``rap_loss``)
     :param hidden: width of the heads
     :param reward_sigma_bounds: (min, max) of the reward std
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
@@ -73,6 +74,7 @@ class RAPObjective(AuxiliaryObjective):
         learned_dynamics: bool = True,
         next_state_distance: str = "rap",
         huber: bool = False,
+        signed_square: bool = False,
         hidden: int = HIDDEN,
         reward_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         dynamics_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
@@ -104,6 +106,7 @@ class RAPObjective(AuxiliaryObjective):
         self.learned_dynamics = learned_dynamics
         self.next_state_distance = next_state_distance
         self.huber = huber
+        self.signed_square = signed_square
         if next_state_encoder not in NEXT_STATE_ENCODERS:
             raise ValueError(
                 f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}"
@@ -213,7 +216,9 @@ class RAPObjective(AuxiliaryObjective):
         j = random_pairs(z.shape[0], z.device)
         d = self.distance(z, z[j])
         d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
-        loss_rap = rap_loss(d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber)
+        loss_rap = rap_loss(
+            d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber, self.signed_square
+        )
 
         total = self.rap_coef * loss_rap + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
         logs = {

@@ -1,0 +1,107 @@
+"""Probe: what Eq. 15 asks of the embedding over a whole pixel run, without changing the run.
+
+Reruns one bench_learning pixel run exactly (same settings, same evaluations, same random streams:
+the probe saves and restores numpy's and torch's global RNG states around its own sampling) and
+prints every ``--every`` agent steps, on a replay batch of 256 and random pairs: the mean reward, the
+share of pairs whose rewards differ by less than 1, the reward head's mean sigma, the reward-corrected
+target ``|r_i - r_j|^2 - sigma_i^2 - sigma_j^2`` (mean, and the share <= 0), ``x = d - gamma d'`` of the
+default's next-state term (from phi_bar(s), no absorbing states), the shares of pairs with x < 0 and
+near each root of Eq. 15's square (x = -sqrt(target) or +sqrt(target)), the mean angle of phi(s), the mean
+cosine and effective rank; the return after every 1000 steps (docs/learning.md section 6).
+
+    python benchmarks/probe_rap_target.py rapsac+residual_dynamics=True --seed 3 --set mixed_precision=False
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+import sb3_rap.envs  # noqa: F401  (registers the ids)
+from bench_learning import PIXEL_ENV, PIXEL_KWARGS, embeddings, evaluate, make_model
+from sb3_rap.experiments.config import parse_assignment
+from sb3_rap.nn.collapse import collapse_diagnostics
+from sb3_rap.nn.distances import angle
+
+TASK = "PixelPendulum-natural-v0"
+
+
+def eq15_row(model, rng: np.random.Generator, generator: th.Generator) -> dict:
+    """Both sides of Eq. 15 on a batch drawn with the probe's own generators."""
+    objective, buffer = model.objective, model.replay_buffer
+    data = buffer._get_samples(rng.integers(0, buffer.size(), 256))
+    with th.no_grad():
+        z = model.policy.embed(data.observations).float()
+        z_target = model.policy.embed(data.observations, target=True).float()
+        mu_next = objective.dynamics_head(z_target, data.actions)[0]
+        sigma_r = objective.reward_head(z)[1].squeeze(-1)
+        j = th.randperm(z.shape[0], generator=generator)
+        rewards = data.rewards.squeeze(-1)
+        gap = (rewards - rewards[j]).abs()
+        target = gap.pow(2) - sigma_r.pow(2) - sigma_r[j].pow(2)
+        d = objective.distance(z, z[j])
+        d_next = objective.distance(mu_next, mu_next[j])
+        x = d - model.gamma * d_next
+        root = target.clamp_min(0).sqrt()
+        return {
+            "reward_mean": float(rewards.mean()),
+            "pairs_gap_below_1": float((gap < 1).float().mean()),
+            "reward_sigma_mean": float(sigma_r.mean()),
+            "target_mean": float(target.mean()),
+            "target_nonpositive": float((target <= 0).float().mean()),
+            "d_minus_gamma_d_next": float(x.mean()),
+            # Eq. 15 fits x^2 to the target: x = +root (the operator's sign, d >= gamma d') or -root
+            "x_negative": float((x < 0).float().mean()),
+            "x_below_minus_half_root": float((x < -0.5 * root).float().mean()),
+            "x_above_half_root": float((x > 0.5 * root).float().mean()),
+            "theta": float(angle(z, z[j]).mean()),
+            **collapse_diagnostics(z),
+        }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("method", help="a bench_learning method label (an objective with RAP's heads)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--every", type=int, default=250)
+    parser.add_argument("--set", nargs="*", default=[], help="key=value overrides, as bench_learning's")
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    kwargs = {**PIXEL_KWARGS, **dict(parse_assignment(item, "--set") for item in args.set)}
+    env = gym.make(TASK, **PIXEL_ENV[TASK])
+    eval_env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+    model = make_model(args.method, env, args.seed, kwargs)
+    rng, generator = np.random.default_rng(12345), th.Generator().manual_seed(12345)
+
+    class Probe(BaseCallback):
+        def _on_step(self) -> bool:
+            step = self.num_timesteps
+            row: dict = {"step": step}
+            if step % 1000 == 0:  # bench_learning's evaluation, in its order (it samples the buffer)
+                row["return"] = evaluate(model, eval_env, 10, 10_000)
+                collapse_diagnostics(embeddings(model))
+            if step % args.every == 0 and step >= kwargs["learning_starts"]:
+                np_state, th_state = np.random.get_state(), th.random.get_rng_state()
+                row.update(eq15_row(model, rng, generator))
+                np.random.set_state(np_state)
+                th.random.set_rng_state(th_state)
+            if len(row) > 1:
+                print(
+                    json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()}),
+                    flush=True,
+                )
+            return True
+
+    model.learn(args.steps, callback=Probe())
+
+
+if __name__ == "__main__":
+    main()
