@@ -74,6 +74,14 @@ def method_spec(label: str) -> tuple[str, dict]:
     return name, kwargs
 
 
+def with_overrides(base: dict, items: list[str]) -> dict:
+    """``base`` with the ``--set key=value`` items applied (``policy.<key>`` merged into policy_kwargs)."""
+    kwargs = dict(base)
+    for key, value in (method_spec("x+" + "+".join(items))[1] if items else {}).items():
+        kwargs[key] = {**kwargs.get(key, {}), **value} if key == "policy_kwargs" else value
+    return kwargs
+
+
 def make_model(label: str, env, seed: int, base_kwargs: dict):
     from stable_baselines3 import SAC
 
@@ -389,11 +397,7 @@ def main() -> None:
     args.steps = args.steps or (5000 if pixels else 4000)
     tasks = args.tasks or list(PIXEL_TASKS if pixels else STATE_TASKS)
     methods = args.methods or list(PIXEL_METHODS if pixels else STATE_METHODS)
-    base = {
-        **(PIXEL_KWARGS if pixels else STATE_KWARGS),
-    }
-    for key, value in (method_spec("x+" + "+".join(args.set))[1] if args.set else {}).items():
-        base[key] = {**base.get(key, {}), **value} if key == "policy_kwargs" else value
+    base = with_overrides(PIXEL_KWARGS if pixels else STATE_KWARGS, args.set)
     env_kwargs, eval_kwargs = (PIXEL_ENV, dict(split="eval")) if pixels else ({}, {})
     run_grid(args, tasks, methods, base, env_kwargs, eval_kwargs)
     report(Path(args.out))

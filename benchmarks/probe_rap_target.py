@@ -23,8 +23,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, PIXEL_KWARGS, embeddings, evaluate, make_model
-from sb3_rap.experiments.config import parse_assignment
+from bench_learning import PIXEL_ENV, PIXEL_KWARGS, embeddings, evaluate, make_model, with_overrides
 from sb3_rap.nn.collapse import collapse_diagnostics
 from sb3_rap.nn.distances import angle
 
@@ -75,7 +74,7 @@ def main() -> None:
     parser.add_argument("--set", nargs="*", default=[], help="key=value overrides, as bench_learning's")
     args = parser.parse_args()
     th.set_num_threads(1)
-    kwargs = {**PIXEL_KWARGS, **dict(parse_assignment(item, "--set") for item in args.set)}
+    kwargs = with_overrides(PIXEL_KWARGS, args.set)
     env = gym.make(TASK, **PIXEL_ENV[TASK])
     eval_env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
     model = make_model(args.method, env, args.seed, kwargs)
