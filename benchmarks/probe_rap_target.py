@@ -7,9 +7,12 @@ share of pairs whose rewards differ by less than 1, the reward head's mean sigma
 target ``|r_i - r_j|^2 - sigma_i^2 - sigma_j^2`` (mean, and the share <= 0), ``x = d - gamma d'`` of the
 default's next-state term (from phi_bar(s), no absorbing states), the shares of pairs with x < 0 and
 near each root of Eq. 15's square (x = -sqrt(target) or +sqrt(target)), the mean angle of phi(s), the mean
-cosine and effective rank; the return after every 1000 steps (docs/learning.md section 6).
+cosine and effective rank; the return after every 1000 steps (docs/learning.md section 1h).
+From ``--fine-from`` on it prints every ``--fine-every`` steps, adding the last update's losses and, per
+optimiser, the gradient norm it stepped on and how far it moved the encoder.
 
-    python benchmarks/probe_rap_target.py rapsac+residual_dynamics=True --seed 3 --set mixed_precision=False
+    python benchmarks/probe_rap_target.py rapsac --seed 3 --set mixed_precision=False
+    python benchmarks/probe_rap_target.py rapsac --task Pendulum-v1 --seed 3 --fine-from 3000
 """
 
 from __future__ import annotations
@@ -23,11 +26,39 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, PIXEL_KWARGS, embeddings, evaluate, make_model, with_overrides
+from bench_learning import (
+    PIXEL_ENV,
+    PIXEL_KWARGS,
+    STATE_KWARGS,
+    embeddings,
+    evaluate,
+    make_model,
+    with_overrides,
+)
 from sb3_rap.nn.collapse import collapse_diagnostics
 from sb3_rap.nn.distances import angle
 
-TASK = "PixelPendulum-natural-v0"
+
+class StepSizes:
+    """Per optimiser: the norm of the gradient it steps on and of the encoder's move, at its last step."""
+
+    def __init__(self, model) -> None:
+        self.encoder = list(model.policy.encoder.parameters())
+        self.values: dict[str, float] = {}
+        self._before: list[th.Tensor] = []
+        optimizers = {"critic": model.critic.optimizer, "objective": model.objective_optimizer}
+        for name, optimizer in optimizers.items():
+            optimizer.register_step_pre_hook(lambda opt, *_, name=name: self._pre(name, opt))
+            optimizer.register_step_post_hook(lambda opt, *_, name=name: self._post(name))
+
+    def _pre(self, name: str, optimizer) -> None:
+        grads = [p.grad for group in optimizer.param_groups for p in group["params"] if p.grad is not None]
+        self.values[f"{name}_grad_norm"] = float(th.linalg.vector_norm(th.stack([g.norm() for g in grads])))
+        self._before = [p.detach().clone() for p in self.encoder]
+
+    def _post(self, name: str) -> None:
+        moves = [(p.detach() - q).norm() for p, q in zip(self.encoder, self._before)]
+        self.values[f"{name}_encoder_move"] = float(th.linalg.vector_norm(th.stack(moves)))
 
 
 def eq15_row(model, rng: np.random.Generator, generator: th.Generator) -> dict:
@@ -70,14 +101,20 @@ def main() -> None:
     parser.add_argument("method", help="a bench_learning method label (an objective with RAP's heads)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--task", default="PixelPendulum-natural-v0", help="a bench_learning task id")
     parser.add_argument("--every", type=int, default=250)
+    parser.add_argument("--fine-from", type=int, help="print every --fine-every steps from this step on")
+    parser.add_argument("--fine-every", type=int, default=10)
     parser.add_argument("--set", nargs="*", default=[], help="key=value overrides, as bench_learning's")
     args = parser.parse_args()
     th.set_num_threads(1)
-    kwargs = with_overrides(PIXEL_KWARGS, args.set)
-    env = gym.make(TASK, **PIXEL_ENV[TASK])
-    eval_env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+    pixels = args.task in PIXEL_ENV
+    kwargs = with_overrides(PIXEL_KWARGS if pixels else STATE_KWARGS, args.set)
+    env_kwargs = PIXEL_ENV.get(args.task, {})
+    env = gym.make(args.task, **env_kwargs)
+    eval_env = gym.make(args.task, **env_kwargs, **(dict(split="eval") if pixels else {}))
     model = make_model(args.method, env, args.seed, kwargs)
+    steps = StepSizes(model)
     rng, generator = np.random.default_rng(12345), th.Generator().manual_seed(12345)
 
     class Probe(BaseCallback):
@@ -87,14 +124,19 @@ def main() -> None:
             if step % 1000 == 0:  # bench_learning's evaluation, in its order (it samples the buffer)
                 row["return"] = evaluate(model, eval_env, 10, 10_000)
                 collapse_diagnostics(embeddings(model))
-            if step % args.every == 0 and step >= kwargs["learning_starts"]:
+            fine = args.fine_from is not None and step >= args.fine_from and step % args.fine_every == 0
+            if (step % args.every == 0 or fine) and step >= kwargs["learning_starts"]:
+                if fine:
+                    logged = model.logger.name_to_value
+                    row.update({k.removeprefix("train/"): v for k, v in logged.items() if "loss" in k})
+                    row.update(steps.values)
                 np_state, th_state = np.random.get_state(), th.random.get_rng_state()
                 row.update(eq15_row(model, rng, generator))
                 np.random.set_state(np_state)
                 th.random.set_rng_state(th_state)
             if len(row) > 1:
                 print(
-                    json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()}),
+                    json.dumps({k: float(f"{v:.4g}") if isinstance(v, float) else v for k, v in row.items()}),
                     flush=True,
                 )
             return True

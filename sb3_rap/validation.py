@@ -27,6 +27,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from sb3_rap.experiments.validation import parameters
 from sb3_rap.nn.init import WEIGHT_INITS
+from sb3_rap.nn.losses import RAP_FORMS
 from sb3_rap.objectives.rap import NEXT_STATE_DISTANCES, NEXT_STATE_ENCODERS, REWARD_SCALES
 
 
@@ -324,7 +325,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "learned_dynamics": FLAG,
     "next_state_distance": optional(OneOf(NEXT_STATE_DISTANCES)),
     "rap_huber": optional(FLAG),
-    "signed_square": FLAG,
+    "rap_form": optional(OneOf(RAP_FORMS)),
     "reward_sigma_bounds": optional(SIGMA_BOUNDS),
     "dynamics_sigma_bounds": SIGMA_BOUNDS,
     "residual_dynamics": optional(FLAG),

@@ -47,14 +47,32 @@ def test_rap_loss_signed_square_has_only_the_operators_root():
     d_next, r_i, r_j, s = torch.tensor([6.0, 6.0]), torch.tensor([2.0, 2.0]), torch.zeros(2), torch.zeros(2)
     d = torch.tensor([1.0, 5.0], requires_grad=True)
     assert rap_loss(d, d_next, r_i, r_j, s, s, 0.5).item() == pytest.approx(0.0)
-    signed = rap_loss(d, d_next, r_i, r_j, s, s, 0.5, signed_square=True)
+    signed = rap_loss(d, d_next, r_i, r_j, s, s, 0.5, form="signed_square")
     assert signed.item() == pytest.approx(64 / 2)
     # from x = -2 the signed loss raises d: d/dd of (x|x| - 4)^2 / 2 = (x|x| - 4) * 2|x| = -8 * 4 = -32
     signed.backward()
     assert d.grad.tolist() == pytest.approx([-32.0, 0.0])
     # where x >= 0 both forms agree: pair 1 of the hand values above, (4 - 2.75)^2
     one = [torch.tensor([v]) for v in (3.0, 2.0, 1.0, -1.0, 0.5, 1.0)]
-    assert rap_loss(*one, 0.5, signed_square=True).item() == pytest.approx(1.5625)
+    assert rap_loss(*one, 0.5, form="signed_square").item() == pytest.approx(1.5625)
+
+
+def test_rap_loss_root_form_fits_x_to_the_targets_root():
+    # the signed-square test's pairs: target 4, root 2; x = -2 and +2: ((-2 - 2)^2 + 0) / 2 = 8
+    d_next, r_i, r_j, s = torch.tensor([6.0, 6.0]), torch.tensor([2.0, 2.0]), torch.zeros(2), torch.zeros(2)
+    d = torch.tensor([1.0, 5.0], requires_grad=True)
+    loss = rap_loss(d, d_next, r_i, r_j, s, s, 0.5, form="root")
+    assert loss.item() == pytest.approx(8.0)
+    loss.backward()  # d/dd of (x - 2)^2 / 2 = x - 2: linear in x, where Eq. 15's is cubic
+    assert d.grad.tolist() == pytest.approx([-4.0, 0.0])
+    # x = 3 - 0.5 * 2 = 2, target 4 - 0.25 - 1 = 2.75: (2 - sqrt(2.75))^2
+    one = [torch.tensor([v]) for v in (3.0, 2.0, 1.0, -1.0, 0.5, 1.0)]
+    assert rap_loss(*one, 0.5, form="root").item() == pytest.approx((2 - 2.75**0.5) ** 2)
+    # a target <= 0 (equal rewards, sigmas 1 and 1: 0 - 1 - 1 = -2) asks for x = 0, Eq. 15's minimiser too
+    equal = [torch.tensor([v]) for v in (3.0, 2.0, 1.0, 1.0, 1.0, 1.0)]
+    assert rap_loss(*equal, 0.5, form="root").item() == pytest.approx(4.0)
+    with pytest.raises(ValueError, match="form must be one of"):
+        rap_loss(*equal, 0.5, form="cube")
 
 
 def test_rap_loss_gradient_flows_only_through_d():

@@ -250,7 +250,7 @@ def test_save_load_round_trip_is_exact(tmp_path):
 
 def test_save_load_keeps_preset_and_ablation_options(tmp_path):
     model = tiny_rapsac(
-        preset="official", reward_correction=False, learned_dynamics=False, signed_square=True
+        preset="official", reward_correction=False, learned_dynamics=False, rap_form="signed_square"
     )
     model.save(tmp_path / "m.zip")
     loaded = RAPSAC.load(tmp_path / "m.zip", device="cpu")
@@ -261,7 +261,7 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
         (1e-4, 1.0),
     )
     assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
-    assert loaded.objective.signed_square is True and tiny_rapsac().objective.signed_square is False
+    assert loaded.objective.form == "signed_square" and tiny_rapsac().objective.form == "square"
 
 
 @pytest.mark.parametrize(

@@ -24,6 +24,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     angle_weight=RAP_DEFAULTS["angle_weight"],
     next_state_distance=RAP_DEFAULTS["next_state_distance"],
     rap_huber=RAP_DEFAULTS["huber"],
+    rap_form=RAP_DEFAULTS["form"],
     reward_coef=RAP_DEFAULTS["reward_coef"],
     reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"],
     critic_loss=SAC_DEFAULTS["critic_loss"],
@@ -36,6 +37,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
         **_DEFAULT_PRESET,
         "angle_weight": 1e-5,
+        "rap_form": "square",
         "next_state_encoder": "online",
         "residual_dynamics": False,
     },
@@ -44,6 +46,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "angle_weight": 1e-6,
         "next_state_distance": "w2",
         "rap_huber": True,
+        "rap_form": "square",
         "reward_coef": 0.5,
         "reward_sigma_bounds": (1e-4, 1.0),
         "critic_loss": "huber",
@@ -90,9 +93,9 @@ class RAPSAC(MetricSAC):
         "RAP w/o learned dynamics" (target encoder on the sampled next observation)
     :param next_state_distance: "rap" (RAP distance of predicted means) or "w2" (preset)
     :param rap_huber: smooth-L1 RAP loss instead of squared (preset)
-    :param signed_square: fit ``x |x|`` with ``x = d - gamma d'`` instead of Eq. 15's ``x^2`` (ours, an
-        option): ``x^2 = target`` also holds at ``x = -sqrt(target)``, which is not the operator's
-        root (docs/learning.md section 1h)
+    :param rap_form: what the RAP loss fits, with ``x = d - gamma d'``: "square" (Eq. 15, ``x^2`` to the
+        reward-corrected target), "signed_square" (``x |x|``) or "root" (``x`` to the target's square root,
+        the operator's root of Eq. 15 with a gradient linear in ``x``) (preset); docs/learning.md 1h, 1i
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
     :param residual_dynamics: the dynamics head predicts the change of the embedding,
@@ -128,7 +131,7 @@ class RAPSAC(MetricSAC):
         learned_dynamics: bool = RAP_DEFAULTS["learned_dynamics"],
         next_state_distance: str | None = None,
         rap_huber: bool | None = None,
-        signed_square: bool = RAP_DEFAULTS["signed_square"],
+        rap_form: str | None = None,
         reward_sigma_bounds: tuple[float, float] | None = None,
         dynamics_sigma_bounds: tuple[float, float] = RAP_DEFAULTS["dynamics_sigma_bounds"],
         residual_dynamics: bool | None = None,
@@ -146,6 +149,7 @@ class RAPSAC(MetricSAC):
             angle_weight=angle_weight,
             next_state_distance=next_state_distance,
             rap_huber=rap_huber,
+            rap_form=rap_form,
             reward_coef=reward_coef,
             reward_sigma_bounds=reward_sigma_bounds,
             critic_loss=critic_loss,
@@ -176,7 +180,7 @@ class RAPSAC(MetricSAC):
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
         self.rap_huber = resolved["rap_huber"]
-        self.signed_square = signed_square
+        self.rap_form = resolved["rap_form"]
         self.reward_coef = resolved["reward_coef"]
         self.reward_sigma_bounds = tuple(resolved["reward_sigma_bounds"])
         if _init_setup_model:
@@ -194,7 +198,7 @@ class RAPSAC(MetricSAC):
             learned_dynamics=self.learned_dynamics,
             next_state_distance=self.next_state_distance,
             huber=self.rap_huber,
-            signed_square=self.signed_square,
+            form=self.rap_form,
             hidden=self.head_hidden,
             reward_sigma_bounds=self.reward_sigma_bounds,
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,

@@ -5,6 +5,8 @@ from __future__ import annotations
 import torch.nn.functional as F
 from torch import Tensor
 
+RAP_FORMS = ("square", "signed_square", "root")
+
 
 def gaussian_nll(target: Tensor, mu: Tensor, sigma: Tensor) -> Tensor:
     """Gaussian negative log-likelihood (App. B.1.2), averaged over all elements:
@@ -27,7 +29,7 @@ def rap_loss(
     gamma: float,
     reward_correction: bool = True,
     huber: bool = False,
-    signed_square: bool = False,
+    form: str = "square",
 ) -> Tensor:
     """RAP loss, Eq. 15 (policy-dependent form Eq. 23):
 
@@ -36,8 +38,10 @@ def rap_loss(
     Eq. 15 squares Eq. 12's ``x = d - gamma * d_next = |E r_i - E r_j|`` so that the reward variances can
     correct the sampled gap, and ``x^2 = target`` then has two roots. Only ``x = +sqrt(target)``
     (``d >= gamma d_next``) is the operator's; from ``x < 0`` descent goes to ``x = -sqrt(target)``,
-    shrinking ``d`` below ``gamma d_next``. ``signed_square`` fits ``x |x|`` instead: the same loss for
-    ``x >= 0``, the one root ``+sqrt(target)`` for a positive target.
+    shrinking ``d`` below ``gamma d_next``. ``form="signed_square"`` fits ``x |x|`` instead: the same loss
+    for ``x >= 0``, the one root ``+sqrt(target)`` for a positive target. ``form="root"`` fits ``x`` to
+    ``sqrt(max(target, 0))``: the same minimisers as Eq. 15 on the operator's side (``+sqrt(target)``, and
+    ``x = 0`` where the target is <= 0), with a gradient linear in ``x`` where Eq. 15's is cubic.
 
     :param d: embedding distance d(phi(s_i), phi(s_j)) (carries the encoder gradient)
     :param d_next: distance of the expected next states; a target, detached here
@@ -48,13 +52,18 @@ def rap_loss(
     :param gamma: discount
     :param reward_correction: subtract the variances (Eq. 11); False is App. D.1's ablation
     :param huber: smooth-L1 instead of the square (the released code's choice)
-    :param signed_square: fit ``x |x|`` instead of ``x^2`` (ours: the operator's root only)
+    :param form: "square" (Eq. 15), "signed_square" or "root" (ours: the operator's root only)
     """
+    if form not in RAP_FORMS:
+        raise ValueError(f"form must be one of {RAP_FORMS}, got {form!r}")
     x = d.float() - gamma * d_next.detach().float()
-    lhs = x * x.abs() if signed_square else x.pow(2)
     target = (r_i.float() - r_j.float()).pow(2)
     if reward_correction:
         target = target - sigma_i.detach().float().pow(2) - sigma_j.detach().float().pow(2)
+    if form == "root":
+        lhs, target = x, target.clamp_min(0).sqrt()
+    else:
+        lhs = x * x.abs() if form == "signed_square" else x.pow(2)
     if huber:
         return F.smooth_l1_loss(lhs, target)
     return (lhs - target).pow(2).mean()

@@ -9,7 +9,7 @@ from torch import Tensor
 
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
 from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
-from sb3_rap.nn.losses import gaussian_nll, rap_loss
+from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss
 from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
 NEXT_STATE_DISTANCES = ("rap", "w2")
@@ -43,7 +43,8 @@ class RAPObjective(AuxiliaryObjective):
     :param learned_dynamics: next states from the dynamics head; False is the ablation
     :param next_state_distance: "rap" or "w2", see above
     :param huber: smooth-L1 instead of the squared RAP loss
-    :param signed_square: fit ``x |x|``, ``x = d - gamma d'``, instead of Eq. 15's ``x^2`` (``rap_loss``)
+    :param form: what is fitted, ``x = d - gamma d'``: "square" (Eq. 15's ``x^2`` to the target),
+        "signed_square" (``x |x|``) or "root" (``x`` to the target's root); see ``rap_loss``
     :param hidden: width of the heads
     :param reward_sigma_bounds: (min, max) of the reward std
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
@@ -74,7 +75,7 @@ class RAPObjective(AuxiliaryObjective):
         learned_dynamics: bool = True,
         next_state_distance: str = "rap",
         huber: bool = False,
-        signed_square: bool = False,
+        form: str = "square",
         hidden: int = HIDDEN,
         reward_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         dynamics_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
@@ -106,7 +107,9 @@ class RAPObjective(AuxiliaryObjective):
         self.learned_dynamics = learned_dynamics
         self.next_state_distance = next_state_distance
         self.huber = huber
-        self.signed_square = signed_square
+        if form not in RAP_FORMS:
+            raise ValueError(f"form must be one of {RAP_FORMS}, got {form!r}")
+        self.form = form
         if next_state_encoder not in NEXT_STATE_ENCODERS:
             raise ValueError(
                 f"next_state_encoder must be one of {NEXT_STATE_ENCODERS}, got {next_state_encoder!r}"
@@ -217,7 +220,7 @@ class RAPObjective(AuxiliaryObjective):
         d = self.distance(z, z[j])
         d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
         loss_rap = rap_loss(
-            d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber, self.signed_square
+            d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber, self.form
         )
 
         total = self.rap_coef * loss_rap + self.dynamics_coef * dynamics_loss + self.reward_coef * reward_loss
