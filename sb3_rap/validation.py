@@ -317,7 +317,7 @@ ALGORITHM_RULES: dict[str, Rule] = {
     "device": Device(),
 }
 RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESETS
-    "rap_coef": COEF,
+    "rap_coef": optional(COEF),
     "dynamics_coef": COEF,
     "reward_coef": optional(COEF),
     "angle_weight": optional(Either((OneOf(("auto",)), COEF))),
@@ -335,6 +335,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "head_hidden": POSITIVE_INT,
     "critic_loss": optional(ALGORITHM_RULES["critic_loss"]),
     "max_grad_norm": ALGORITHM_RULES["max_grad_norm"],
+    "aux_update": optional(ALGORITHM_RULES["aux_update"]),
 }
 MICOSAC_RULES: dict[str, Rule] = {"mico_weight": COEF, "beta": COEF}
 DBCSAC_RULES: dict[str, Rule] = {

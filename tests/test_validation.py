@@ -58,7 +58,7 @@ REFUSED = {
     "buffer_size": (tiny(buffer_size=0), "buffer_size must be an integer >= 1, got 0"),
     "encoder_tau": (tiny(encoder_tau=2), r"encoder_tau must be a finite number in \[0, 1\], got 2"),
     "learning_starts": (tiny(learning_starts=-5), "learning_starts must be an integer >= 0, got -5"),
-    "rap_coef": (tiny(rap_coef=-1), "rap_coef must be a finite number >= 0, got -1"),
+    "rap_coef": (tiny(rap_coef=-1), "rap_coef must be None or a finite number >= 0, got -1"),
     "dynamics_coef": (tiny(dynamics_coef=math.nan), "dynamics_coef must be a finite number >= 0, got nan"),
     "head_hidden": (tiny(head_hidden=0), "head_hidden must be an integer >= 1, got 0"),
     "mixed_precision": (
@@ -203,7 +203,7 @@ def test_the_rules_name_the_envs_own_choices():
 CONFIG_REFUSED = {
     "preset: nope": "preset must be one of 'default', 'paper', 'official', got 'nope'",
     "batch_size: 0": "batch_size must be an integer >= 1, got 0",
-    "rap_coef: -1.0": "rap_coef must be a finite number >= 0, got -1.0",
+    "rap_coef: -1.0": "rap_coef must be None or a finite number >= 0, got -1.0",
     "n_timesteps: 0": "n_timesteps must be an integer >= 1, got 0",
     "env_kwargs: {action_repeat: 0}": "env_kwargs: action_repeat must be None or an integer >= 1, got 0",
     "policy_kwargs: {features_extractor_kwargs: {features_dim: 0}}": "features_dim must be an integer >= 1",

@@ -21,6 +21,7 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
 _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaults
+    rap_coef=RAP_DEFAULTS["rap_coef"],
     angle_weight=RAP_DEFAULTS["angle_weight"],
     next_state_distance=RAP_DEFAULTS["next_state_distance"],
     rap_huber=RAP_DEFAULTS["huber"],
@@ -29,6 +30,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"],
     critic_loss=SAC_DEFAULTS["critic_loss"],
     max_grad_norm=SAC_DEFAULTS["max_grad_norm"],
+    aux_update=SAC_DEFAULTS["aux_update"],
     next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
 )
@@ -83,7 +85,7 @@ class RAPSAC(MetricSAC):
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
     :param preset: "default", "paper" or "official"
-    :param rap_coef: alpha_RAP, weight of the RAP loss (Table 2: 0.5)
+    :param rap_coef: alpha_RAP, weight of the RAP loss (Table 2: 0.5) (preset)
     :param dynamics_coef: alpha_P, weight of the dynamics-head NLL (Table 2: 1e-4)
     :param reward_coef: weight of the reward-head NLL (preset)
     :param angle_weight: k of the embedding distance, Def. 5.4, a number or "auto" (preset)
@@ -113,6 +115,8 @@ class RAPSAC(MetricSAC):
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
+    :param aux_update: "separate" (Algorithm 1's own encoder step) or "joint" (one backward of the
+        critic's and the objective's losses, ``rap_coef`` then weighing RAP against TD) (preset)
     :param kwargs: everything :class:`MetricSAC` takes
     """
 
@@ -123,7 +127,7 @@ class RAPSAC(MetricSAC):
         policy: str | type[MetricSACPolicy],
         env: GymEnv | str,
         preset: str = "default",
-        rap_coef: float = RAP_DEFAULTS["rap_coef"],
+        rap_coef: float | None = None,
         dynamics_coef: float = RAP_DEFAULTS["dynamics_coef"],
         reward_coef: float | None = None,
         angle_weight: float | str | None = None,
@@ -141,11 +145,13 @@ class RAPSAC(MetricSAC):
         head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: str | None = None,
         max_grad_norm: float | None = None,
+        aux_update: str | None = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         check_call(RAPSAC, self, locals())
         given: dict[str, Any] = dict(
+            rap_coef=rap_coef,
             angle_weight=angle_weight,
             next_state_distance=next_state_distance,
             rap_huber=rap_huber,
@@ -154,6 +160,7 @@ class RAPSAC(MetricSAC):
             reward_sigma_bounds=reward_sigma_bounds,
             critic_loss=critic_loss,
             max_grad_norm=max_grad_norm,
+            aux_update=aux_update,
             residual_dynamics=residual_dynamics,
             next_state_encoder=next_state_encoder,
         )
@@ -163,11 +170,12 @@ class RAPSAC(MetricSAC):
             env,
             critic_loss=resolved.pop("critic_loss"),
             max_grad_norm=resolved.pop("max_grad_norm"),
+            aux_update=resolved.pop("aux_update"),
             _init_setup_model=False,
             **kwargs,
         )
         self.preset = preset
-        self.rap_coef = rap_coef
+        self.rap_coef = resolved["rap_coef"]
         self.dynamics_coef = dynamics_coef
         self.reward_correction = reward_correction
         self.learned_dynamics = learned_dynamics
