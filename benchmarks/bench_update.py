@@ -4,12 +4,13 @@ Variants, all on the same buffer stream (random 3x84x84 frames stacked to 9x84x8
 
 - ``SB3 SAC CnnPolicy``: stable_baselines3.SAC, its NatureCNN (separate actor and critic CNNs)
 - ``PixelSAC``: the same pixel SAC as RAPSAC with the RAP loss switched off (paper encoder)
-- ``RAPSAC``: the paper's encoder, RAP loss on
-- ``... naive``: RAPSAC before the update-path work: Adam looping over tensors (``fused=False``)
-  and the encoder in the default NCHW memory format (its input too)
+- ``RAPSAC``: the paper's encoder, RAP loss on, the default's one backward of critic + RAP loss
+  (``aux_update="joint"``, docs/learning.md section 1i)
+- ``separate``: ``aux_update="separate"``, Algorithm 1's own encoder step (the presets "paper" and
+  "official"), which costs a second backward pass through the encoder
+- ``... naive``: RAPSAC separate before the update-path work: Adam looping over tensors
+  (``fused=False``) and the encoder in the default NCHW memory format (its input too)
 - ``bf16`` variants: ``mixed_precision=True`` (autocast to bfloat16; fp32 stays the reference)
-- ``joint``: ``aux_update="joint"`` (one backward of critic + RAP loss instead of Algorithm 1's
-  separate encoder step, which costs a second backward pass through the encoder)
 
     python benchmarks/bench_update.py                    # 3 warm-up + 5 timed steps x 3 rounds
     python benchmarks/bench_update.py --steps 10 --rounds 5
@@ -42,16 +43,16 @@ class NCHWPixelEncoder(PixelEncoder):
 def variants(env: ImageSpaces, buffer: int, device: str) -> dict:
     naive = dict(optimizer_kwargs={}, features_extractor_class=NCHWPixelEncoder)
     common = dict(buffer_size=buffer, seed=0, device=device)
+    separate = dict(aux_update="separate", **common)
     return {
         "SB3 SAC CnnPolicy": lambda: SAC("CnnPolicy", env, batch_size=128, **common),
-        "RAPSAC naive fp32": lambda: RAPSAC("CnnPolicy", env, policy_kwargs=naive, **common),
+        "RAPSAC naive fp32": lambda: RAPSAC("CnnPolicy", env, policy_kwargs=naive, **separate),
         "PixelSAC fp32": lambda: PixelSAC("CnnPolicy", env, **common),
+        "RAPSAC separate fp32": lambda: RAPSAC("CnnPolicy", env, **separate),
         "RAPSAC fp32": lambda: RAPSAC("CnnPolicy", env, **common),
         "PixelSAC bf16": lambda: PixelSAC("CnnPolicy", env, mixed_precision=True, **common),
+        "RAPSAC separate bf16": lambda: RAPSAC("CnnPolicy", env, mixed_precision=True, **separate),
         "RAPSAC bf16": lambda: RAPSAC("CnnPolicy", env, mixed_precision=True, **common),
-        "RAPSAC joint bf16": lambda: RAPSAC(
-            "CnnPolicy", env, mixed_precision=True, aux_update="joint", **common
-        ),
     }
 
 

@@ -4,8 +4,9 @@ Reruns one bench_learning pixel run exactly (same settings, same evaluations, sa
 the probe saves and restores numpy's and torch's global RNG states around its own sampling) and
 prints every ``--every`` agent steps, on a replay batch of 256 and random pairs: the mean reward, the
 share of pairs whose rewards differ by less than 1, the reward head's mean sigma, the reward-corrected
-target ``|r_i - r_j|^2 - sigma_i^2 - sigma_j^2`` (mean, and the share <= 0), ``x = d - gamma d'`` of the
-default's next-state term (from phi_bar(s), no absorbing states), the shares of pairs with x < 0 and
+target ``|r_i - r_j|^2 - sigma_i^2 - sigma_j^2`` (mean, the share <= 0, the mean of its root), ``x = d - gamma d'``
+of the default's next-state term (from phi_bar(s), no absorbing states) and its norm part
+``||z_i||^2 + ||z_j||^2 - gamma (||mu_i'||^2 + ||mu_j'||^2)``, the shares of pairs with x < 0 and
 near each root of Eq. 15's square (x = -sqrt(target) or +sqrt(target)), the mean angle of phi(s), the mean
 cosine and effective rank; the return after every 1000 steps (docs/learning.md section 1h).
 From ``--fine-from`` on it prints every ``--fine-every`` steps, adding the last update's losses and, per
@@ -77,6 +78,9 @@ def eq15_row(model, rng: np.random.Generator, generator: th.Generator) -> dict:
         d = objective.distance(z, z[j])
         d_next = objective.distance(mu_next, mu_next[j])
         x = d - model.gamma * d_next
+        # Def. 5.4 splits x into its norm part and its angle part, k (theta - gamma theta')
+        norms = z.pow(2).sum(-1) + z[j].pow(2).sum(-1)
+        norms_next = mu_next.pow(2).sum(-1) + mu_next[j].pow(2).sum(-1)
         root = target.clamp_min(0).sqrt()
         return {
             "reward_mean": float(rewards.mean()),
@@ -86,6 +90,8 @@ def eq15_row(model, rng: np.random.Generator, generator: th.Generator) -> dict:
             "target_nonpositive": float((target <= 0).float().mean()),
             "d_minus_gamma_d_next": float(x.mean()),
             # Eq. 15 fits x^2 to the target: x = +root (the operator's sign, d >= gamma d') or -root
+            "x_norm_part": float((norms - model.gamma * norms_next).mean()),
+            "target_root_mean": float(root.mean()),
             "x_negative": float((x < 0).float().mean()),
             "x_below_minus_half_root": float((x < -0.5 * root).float().mean()),
             "x_above_half_root": float((x > 0.5 * root).float().mean()),

@@ -45,7 +45,13 @@ def test_defaults_are_table_2_dmc_column():
     assert model.target_entropy == -1.0
     assert (model.tau, model.encoder_tau) == (0.01, 0.05)
     assert (model.target_update_interval, model.actor_update_interval) == (2, 2)
-    assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.5, 1e-4, 10.0)
+    assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.1, 1e-4, 10.0)
+    # the default's RAP update (docs/learning.md 1i); Table 2's alpha_RAP and Algorithm 1's separate
+    # step are the presets'
+    assert (model.aux_update, model.objective.form) == ("joint", "root")
+    for preset in ("paper", "official"):
+        literal = RAPSAC("CnnPolicy", TinyImageEnv(size=84), buffer_size=10, device="cpu", preset=preset)
+        assert (literal.rap_coef, literal.aux_update, literal.objective.form) == (0.5, "separate", "square")
     assert model.actor.log_std_bounds == (-10.0, 2.0)
     encoder = model.policy.encoder
     convs = [m for m in encoder.convs if isinstance(m, torch.nn.Conv2d)]
@@ -164,7 +170,7 @@ def test_target_encoder_moves_by_tau_phi():
 
 def test_rap_loss_changes_encoder_and_heads():
     """The RAP objective alone, through its own optimiser, moves the encoder and the heads."""
-    model = tiny_rapsac()
+    model = tiny_rapsac(aux_update="separate")
     model.learn(40)
     data = model.replay_buffer.sample(16)
     z = model.policy.extract_features(data.observations, model.policy.encoder)
@@ -186,7 +192,7 @@ def test_rap_loss_changes_encoder_and_heads():
 def test_critic_and_rap_losses_step_the_encoder_with_separate_adams():
     """Algorithm 1 steps 3 and 8: the encoder is in the critic's optimiser and in the objective's,
     each with its own Adam moments, and both moments are filled by one gradient step."""
-    model = tiny_rapsac()
+    model = tiny_rapsac(aux_update="separate")
     model.learn(40)
     encoder = list(model.policy.encoder.parameters())
     in_objective = {id(p) for g in model.objective_optimizer.param_groups for p in g["params"]}
@@ -261,7 +267,7 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
         (1e-4, 1.0),
     )
     assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
-    assert loaded.objective.form == "signed_square" and tiny_rapsac().objective.form == "square"
+    assert loaded.objective.form == "signed_square" and tiny_rapsac().objective.form == "root"
 
 
 @pytest.mark.parametrize(

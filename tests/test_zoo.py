@@ -78,12 +78,13 @@ def test_configs_hold_table_2_and_table_3(configs, algo):
             task = "-".join(env_id.split("-")[1:3])
             assert section["env_kwargs"] == {"action_repeat": ACTION_REPEATS[task]}
     if algo == "rapsac":
-        assert configs[algo][DMC_TASK]["rap_coef"] == 0.5 and configs[algo][DMC_TASK]["dynamics_coef"] == 1e-4
+        # alpha_RAP is the preset's (0.1 in the default's joint update, Table 2's 0.5 in the others)
+        assert "rap_coef" not in configs[algo][DMC_TASK] and configs[algo][DMC_TASK]["dynamics_coef"] == 1e-4
 
 
 def test_only_an_algorithms_own_options_are_in_its_file(configs):
     own = {
-        "rapsac": {"preset", "rap_coef", "dynamics_coef"},
+        "rapsac": {"preset", "dynamics_coef"},
         "micosac": {"mico_weight", "beta"},
         "dbcsac": {"bisim_coef", "dynamics_coef", "reward_coef"},
         "drqsac": {"image_pad", "n_augmentations"},

@@ -16,21 +16,25 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 # "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
 # a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
 # norms, so that Def. 5.4 can rank pairs by direction, and a dynamics head that predicts the embedding's
-# change, so that its first predictions are not the origin; the literal form broke learning (docs/learning.md).
+# change, so that its first predictions are not the origin; Eq. 15's x^2 fitted as x to the target's root
+# (the operator's root, a gradient linear in x: the square's quartic scale switched Algorithm 1's RAP step
+# off under Adam and then ran away), in one backward with the TD loss at weight 0.1, where the separate
+# step's Adam would give RAP the critic's step size whatever its weight; the literal form broke learning
+# (docs/learning.md, section 1i).
 # "official": the authors' released code.
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
-_DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaults
-    rap_coef=RAP_DEFAULTS["rap_coef"],
+_DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaults, where not named
+    rap_coef=0.1,
     angle_weight=RAP_DEFAULTS["angle_weight"],
     next_state_distance=RAP_DEFAULTS["next_state_distance"],
     rap_huber=RAP_DEFAULTS["huber"],
-    rap_form=RAP_DEFAULTS["form"],
+    rap_form="root",
     reward_coef=RAP_DEFAULTS["reward_coef"],
     reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"],
     critic_loss=SAC_DEFAULTS["critic_loss"],
     max_grad_norm=SAC_DEFAULTS["max_grad_norm"],
-    aux_update=SAC_DEFAULTS["aux_update"],
+    aux_update="joint",
     next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
 )
@@ -40,6 +44,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         **_DEFAULT_PRESET,
         "angle_weight": 1e-5,
         "rap_form": "square",
+        "rap_coef": RAP_DEFAULTS["rap_coef"],
+        "aux_update": SAC_DEFAULTS["aux_update"],
         "next_state_encoder": "online",
         "residual_dynamics": False,
     },
@@ -49,6 +55,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         "next_state_distance": "w2",
         "rap_huber": True,
         "rap_form": "square",
+        "rap_coef": RAP_DEFAULTS["rap_coef"],
+        "aux_update": SAC_DEFAULTS["aux_update"],
         "reward_coef": 0.5,
         "reward_sigma_bounds": (1e-4, 1.0),
         "critic_loss": "huber",
@@ -71,21 +79,28 @@ class RAPSAC(MetricSAC):
     and turns a LayerNorm embedding towards one direction on pixels (section 1b). Its dynamics head
     predicts the change of the embedding (``residual_dynamics``): an untrained plain head predicts
     next states near the origin, and the first RAP targets then pull every pair together (section 1g).
+    It fits ``x = d - gamma d'`` to the root of Eq. 15's reward-corrected target (``rap_form="root"``:
+    the operator's root, with a gradient linear in ``x``) in one backward with the TD loss, RAP at
+    weight 0.1 (``aux_update="joint"``, ``rap_coef=0.1``): Eq. 15's square is quartic in the distances,
+    and under Algorithm 1's separate Adam step it diverged at the start, which left the RAP step about
+    1e-3 of the critic's for thousands of updates, and then ran away once Adam forgot (section 1i).
     ``angle_weight="auto"`` sets ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean
     square of the rewards (section 1f: it met the state targets and collapsed on the pixel
     Pendulum, whose rewards carry a large constant offset). A terminated
     transition leads to the absorbing state (``absorbing_terminals``, section 1c).
-    ``preset="paper"`` is Eq. 15 as printed (k = 1e-5), the prediction from the online phi(s) that
-    the same loss trains; on Pendulum it learned, peaked and then collapsed (docs/learning.md).
+    ``preset="paper"`` is Eq. 15 as printed (k = 1e-5, the square, Algorithm 1's separate step,
+    alpha_RAP = 0.5), the prediction from the online phi(s) that the same loss trains; on Pendulum it
+    learned, peaked and then collapsed (docs/learning.md).
     ``preset="official"`` follows the authors' released code: angle weight 1e-6, per-dimension W2
     next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL weight 0.5,
-    critic gradient clipping at 40. An argument left at None takes its preset value; an
+    critic gradient clipping at 40, the separate step with alpha_RAP = 0.5. An argument left at None takes its preset value; an
     explicit one overrides it.
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
     :param preset: "default", "paper" or "official"
-    :param rap_coef: alpha_RAP, weight of the RAP loss (Table 2: 0.5) (preset)
+    :param rap_coef: alpha_RAP, weight of the RAP loss (preset: 0.1 in "default", Table 2's 0.5 in
+        "paper" and "official")
     :param dynamics_coef: alpha_P, weight of the dynamics-head NLL (Table 2: 1e-4)
     :param reward_coef: weight of the reward-head NLL (preset)
     :param angle_weight: k of the embedding distance, Def. 5.4, a number or "auto" (preset)

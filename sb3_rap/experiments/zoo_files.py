@@ -23,9 +23,9 @@ TRAINED_TOO = {
 }
 OWN = {
     "rapsac": """\
-  # RAP (Table 2: alpha_RAP, alpha_P); preset "paper" is Eq. 15 as printed, "official" the released code
+  # RAP (Table 2: alpha_P); preset "paper" is Eq. 15 as printed, "official" the released code; the
+  # preset sets alpha_RAP (rap_coef): 0.1 in "default" (one backward with TD), Table 2's 0.5 in the others
   preset: default
-  rap_coef: 0.5
   dynamics_coef: 1.0e-4
 """,
     "pixelsac": "",

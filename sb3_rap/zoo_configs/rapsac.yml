@@ -22,9 +22,9 @@ _dmc: &dmc
   policy_kwargs:
     net_arch: [1024, 1024]       # 3 fully connected layers of 1024 (App. B.3)
     features_extractor_kwargs: {features_dim: 100, kernels: [3, 3, 3, 3], channels: 32, strides: [2, 1, 1, 1]}
-  # RAP (Table 2: alpha_RAP, alpha_P); preset "paper" is Eq. 15 as printed, "official" the released code
+  # RAP (Table 2: alpha_P); preset "paper" is Eq. 15 as printed, "official" the released code; the
+  # preset sets alpha_RAP (rap_coef): 0.1 in "default" (one backward with TD), Table 2's 0.5 in the others
   preset: default
-  rap_coef: 0.5
   dynamics_coef: 1.0e-4
 
 _robosuite: &robosuite
