@@ -83,7 +83,8 @@ class MetricSAC(SAC):
     :param aux_update: "separate" (default, Algorithm 1): the auxiliary loss steps the encoder with an
         Adam of its own, at the cost of a second backward pass through the encoder; "joint": the
         auxiliary loss is added to the critic loss and both go through one backward and the
-        critic's Adam (cheaper; the larger loss then dominates the encoder's normalised steps)
+        critic's Adam (cheaper; the loss weights then set the encoder's mix, and a loss of a much
+        larger scale dominates its normalised steps). RAPSAC's presets choose it (docs/learning.md 1i)
     :param critic_loss: "mse" (paper) or "huber" (the released code)
     :param max_grad_norm: clip the critic/encoder gradient norm (None: no clipping)
     :param mixed_precision: run the forward passes under bf16 autocast (fp32 is the reference);
