@@ -265,12 +265,67 @@ def load_runs(out: Path) -> list[dict]:
     return sorted(runs, key=lambda r: (r["task"], r["method"], r["seed"]))
 
 
+def median_and_iqm(scores: dict[str, np.ndarray]) -> tuple[dict, dict]:
+    """Median over runs (rliable's aggregate_median is the median over tasks of the run means) and IQM
+    of (runs x 1) scores, with 95% stratified-bootstrap intervals (rliable, 2000 resamples)."""
+    from rliable import library, metrics
+
+    agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])
+    return library.get_interval_estimates(scores, agg, reps=2000, random_state=np.random.RandomState(0))
+
+
+def over_training_table(task_runs: list[dict], methods: list[str], final: dict[str, np.ndarray]) -> list[str]:
+    """The mean return over a run's evaluations (the area under its learning curve: how soon it learns),
+    and rliable's probability of improvement P(X > Y) over PixelSAC (the same SAC without an objective)
+    of the final and of the mean returns, each with a 95% bootstrap interval. A reading of the same runs,
+    beside the final returns, never instead of them."""
+    from rliable import library, metrics
+
+    means = {
+        m: np.array([np.mean([p["return"] for p in r["curve"]]) for r in task_runs if r["method"] == m])[
+            :, None
+        ]
+        for m in methods
+    }
+    points, intervals = median_and_iqm(means)
+    base = "pixelsac" if "pixelsac" in methods else None
+    lines = [
+        "Over training: the mean return over each run's evaluations (the area under its learning curve)"
+        + (
+            ", and the probability that a run of the method ends (or averages) above a run of PixelSAC."
+            if base
+            else "."
+        ),
+        "",
+        "| method | mean over evaluations (per seed) | median [95% CI] | IQM [95% CI] | P(final > PixelSAC) | P(mean > PixelSAC) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for m in methods:
+        cells = []
+        for frame in (final, means):
+            if base is None or m == base:
+                cells.append("")
+                continue
+            pairs = {m: [frame[m], frame[base]]}
+            p, ci = library.get_interval_estimates(
+                pairs, metrics.probability_of_improvement, reps=2000, random_state=np.random.RandomState(0)
+            )
+            low, high = np.ravel(ci[m])
+            cells.append(f"{np.ravel(p[m])[0]:.2f} [{low:.2f}, {high:.2f}]")
+        med, iqm = points[m]
+        (ml, il), (mh, ih) = intervals[m]
+        per_seed = ", ".join(f"{v:.0f}" for v in means[m][:, 0])
+        lines.append(
+            f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] | {cells[0]} | {cells[1]} |"
+        )
+    return [*lines, ""]
+
+
 def report(out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from rliable import library, metrics
 
     runs = load_runs(out)
     refs = json.loads((out / "references.json").read_text()) if (out / "references.json").exists() else {}
@@ -280,11 +335,7 @@ def report(out: Path) -> None:
         task_runs = [r for r in runs if r["task"] == task]
         methods = list(dict.fromkeys(r["method"] for r in task_runs))
         scores = {m: np.array([r["final"] for r in task_runs if r["method"] == m])[:, None] for m in methods}
-        # median over runs (rliable's aggregate_median is the median over tasks of the run means), IQM
-        agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])
-        points, intervals = library.get_interval_estimates(
-            scores, agg, reps=2000, random_state=np.random.RandomState(0)
-        )
+        points, intervals = median_and_iqm(scores)
         ref = refs.get(task, {})
         seeds = sorted({r["seed"] for r in task_runs})
         lines += [
@@ -314,6 +365,7 @@ def report(out: Path) -> None:
                 f"| {rank:.1f} | {cos:.2f} | {std:.2f} |"
             )
         lines.append("")
+        lines += over_training_table(task_runs, methods, scores)
         fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
         for colour, m in enumerate(methods):
             curves = [r["curve"] for r in task_runs if r["method"] == m]
