@@ -15,6 +15,7 @@ Variants, all on the same buffer stream (random 3x84x84 frames stacked to 9x84x8
     python benchmarks/bench_update.py                    # 3 warm-up + 5 timed steps x 3 rounds
     python benchmarks/bench_update.py --steps 10 --rounds 5
     python benchmarks/bench_update.py --device cuda      # on a GPU (bf16 autocast on CUDA)
+    python benchmarks/bench_update.py --fp32-only        # a CPU that emulates bf16
 """
 
 from __future__ import annotations
@@ -66,6 +67,11 @@ def main() -> None:
     parser.add_argument("--buffer", type=int, default=512)
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
     parser.add_argument("--device", default="cpu", help="torch device of every variant, e.g. cuda")
+    parser.add_argument(
+        "--fp32-only",
+        action="store_true",
+        help="skip the bf16 variants (on a CPU without AMX or AVX512-BF16 bf16 is emulated, ~10x slower)",
+    )
     args = parser.parse_args()
     check_device(args.device)
     if args.threads is not None:
@@ -74,7 +80,9 @@ def main() -> None:
     env = ImageSpaces(84, 6)
     transitions = make_transitions(args.buffer, 84, 6)
     models = {
-        name: fill(make(), transitions) for name, make in variants(env, args.buffer, args.device).items()
+        name: fill(make(), transitions)
+        for name, make in variants(env, args.buffer, args.device).items()
+        if not (args.fp32_only and name.endswith("bf16"))
     }
     for model in models.values():
         model.train(gradient_steps=args.warmup, batch_size=128)
@@ -88,12 +96,13 @@ def main() -> None:
         f"{args.warmup} warm-up + {args.steps} timed steps x {args.rounds} rounds (median)"
     )
     print(ratio_table(rates, "SB3 SAC CnnPolicy"))
-    for rap in ("RAPSAC fp32", "RAPSAC bf16", "RAPSAC joint bf16"):
+    for rap in ("RAPSAC fp32", "RAPSAC separate fp32", "RAPSAC bf16", "RAPSAC separate bf16"):
         pix = "PixelSAC " + rap.split()[-1]
-        print(f"{rap} cost over {pix} (wall): {rates[pix][0] / rates[rap][0]:.2f}x")
+        if rap in rates:
+            print(f"{rap} cost over {pix} (wall): {rates[pix][0] / rates[rap][0]:.2f}x")
     print(
-        f"RAPSAC fp32 after / before the update-path work (wall): "
-        f"{rates['RAPSAC fp32'][0] / rates['RAPSAC naive fp32'][0]:.2f}x"
+        f"RAPSAC separate fp32 after / before the update-path work (wall): "
+        f"{rates['RAPSAC separate fp32'][0] / rates['RAPSAC naive fp32'][0]:.2f}x"
     )
 
 
