@@ -267,11 +267,12 @@ def load_runs(out: Path) -> list[dict]:
 
 def median_and_iqm(scores: dict[str, np.ndarray]) -> tuple[dict, dict]:
     """Median over runs (rliable's aggregate_median is the median over tasks of the run means) and IQM
-    of (runs x 1) scores, with 95% stratified-bootstrap intervals (rliable, 2000 resamples)."""
-    from rliable import library, metrics
+    of (runs x 1) scores, with 95% stratified-bootstrap intervals (rliable, 2000 resamples, seed 0)."""
+    from sb3_rap.experiments.report import bootstrap_intervals, rliable_modules
 
+    metrics = rliable_modules()[1]
     agg = lambda x: np.array([np.median(x[:, 0]), metrics.aggregate_iqm(x)])
-    return library.get_interval_estimates(scores, agg, reps=2000, random_state=np.random.RandomState(0))
+    return bootstrap_intervals(scores, agg)
 
 
 def over_training_table(task_runs: list[dict], methods: list[str], final: dict[str, np.ndarray]) -> list[str]:
@@ -279,8 +280,9 @@ def over_training_table(task_runs: list[dict], methods: list[str], final: dict[s
     and rliable's probability of improvement P(X > Y) over PixelSAC (the same SAC without an objective)
     of the final and of the mean returns, each with a 95% bootstrap interval. A reading of the same runs,
     beside the final returns, never instead of them."""
-    from rliable import library, metrics
+    from sb3_rap.experiments.report import bootstrap_intervals, rliable_modules
 
+    metrics = rliable_modules()[1]
     means = {
         m: np.array([np.mean([p["return"] for p in r["curve"]]) for r in task_runs if r["method"] == m])[
             :, None
@@ -307,9 +309,7 @@ def over_training_table(task_runs: list[dict], methods: list[str], final: dict[s
                 cells.append("")
                 continue
             pairs = {m: [frame[m], frame[base]]}
-            p, ci = library.get_interval_estimates(
-                pairs, metrics.probability_of_improvement, reps=2000, random_state=np.random.RandomState(0)
-            )
+            p, ci = bootstrap_intervals(pairs, metrics.probability_of_improvement)
             low, high = np.ravel(ci[m])
             cells.append(f"{np.ravel(p[m])[0]:.2f} [{low:.2f}, {high:.2f}]")
         med, iqm = points[m]

@@ -17,6 +17,7 @@ from sb3_rap.cli import main
 from sb3_rap.experiments import runner
 from sb3_rap.experiments.config import ConfigError, parse_assignments, resolve_hyperparams
 from sb3_rap.experiments.layout import run_folder
+from sb3_rap.experiments.report import bootstrap_intervals
 from sb3_rap.experiments.results import load_evaluations
 from sb3_rap.experiments.runner import run_grid
 from sb3_rap.experiments.spec import RunOptions, expand_grid, parse_sweep
@@ -192,6 +193,19 @@ def test_report_tables_and_figures_match_the_runs(local_results, capsys):
         "rapsac",
         "pixelsac",
     }  # failed runs stay out of the results
+
+
+def test_bootstrap_intervals_are_reproducible_and_leave_numpy_global_generator_alone():
+    """rliable resamples from numpy's global generator whatever random_state says; the helper seeds it."""
+    iqm = lambda x: np.array([np.mean(np.sort(x[:, 0])[3:9])])
+    scores = {"a": np.random.default_rng(0).normal(size=(12, 1))}
+    np.random.seed(123)
+    expected_next = np.random.random()
+    np.random.seed(123)
+    first = bootstrap_intervals(scores, iqm, reps=200, seed=0)[1]["a"]
+    assert np.random.random() == expected_next  # the caller's stream goes on as if nothing ran
+    assert np.array_equal(bootstrap_intervals(scores, iqm, reps=200, seed=0)[1]["a"], first)
+    assert not np.array_equal(bootstrap_intervals(scores, iqm, reps=200, seed=1)[1]["a"], first)
 
 
 @pytest.mark.slow

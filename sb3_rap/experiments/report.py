@@ -4,6 +4,7 @@ means with stratified-bootstrap confidence intervals (rliable)."""
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,49 @@ def table1_layout(table: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
     return wide
 
 
+def rliable_modules():
+    """:return: rliable's ``library`` and ``metrics``, or an ImportError that says what to install"""
+    try:
+        from rliable import library, metrics
+    except ImportError as exc:
+        raise ImportError(
+            f"bootstrap intervals need rliable: pip install 'sb3-rap[experiments]' ({exc})"
+        ) from exc
+    except TypeError as exc:  # arch 7.x (rliable 1.2.0 needs arch < 8) fails to import under pandas 3
+        raise ImportError(
+            f"rliable's bootstrap package arch does not import ({exc}): rliable 1.2.0 needs arch < 8, "
+            f"which needs pandas < 3: pip install pandas==2.3.3 arch==7.2.0"
+        ) from exc
+    return library, metrics
+
+
+def bootstrap_intervals(
+    scores: dict, func: Callable[..., np.ndarray], reps: int = 2000, seed: int = 0
+) -> tuple[dict, dict]:
+    """``rliable.library.get_interval_estimates`` (95% stratified bootstrap), reproducible.
+
+    rliable 1.2's ``StratifiedBootstrap`` draws its resamples from numpy's global generator and ignores
+    the ``random_state`` it is given, so the same scores gave different intervals from one report to the
+    next. The global generator is seeded here and restored after.
+
+    :param scores: method -> (runs x tasks) scores, or a list of such arrays for a ``func`` of several
+    :param func: the aggregate, returning a 1-D array
+    :param reps: bootstrap resamples
+    :param seed: seed of the resamples
+    """
+    library, _ = rliable_modules()
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():  # arch warns about rliable's RandomState argument
+            warnings.simplefilter("ignore", FutureWarning)
+            return library.get_interval_estimates(
+                scores, func, reps=reps, random_state=np.random.RandomState(seed)
+            )
+    finally:
+        np.random.set_state(state)
+
+
 def iqm_table(final: pd.DataFrame, reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """Interquartile mean of the runs' final returns per task and method, with a 95% stratified
     bootstrap confidence interval (``rliable.library.get_interval_estimates`` of
@@ -51,29 +95,13 @@ def iqm_table(final: pd.DataFrame, reps: int = 2000, seed: int = 0) -> pd.DataFr
     :param seed: seed of the bootstrap
     :return: one row per task and method: ``iqm``, ``ci_low``, ``ci_high``, ``runs``
     """
-    try:
-        from rliable import library, metrics
-    except ImportError as exc:
-        raise ImportError(
-            f"interquartile means need rliable: pip install 'sb3-rap[experiments]' ({exc})"
-        ) from exc
-    except TypeError as exc:  # arch 7.x (rliable 1.2.0 needs arch < 8) fails to import under pandas 3
-        raise ImportError(
-            f"rliable's bootstrap package arch does not import ({exc}): rliable 1.2.0 needs arch < 8, "
-            f"which needs pandas < 3: pip install pandas==2.3.3 arch==7.2.0"
-        ) from exc
-
+    metrics = rliable_modules()[1]
     rows = []
     for task, group in final.groupby("task"):
         scores = {method: g["mean"].to_numpy()[:, None] for method, g in group.groupby("method")}
-        with warnings.catch_warnings():  # arch warns about rliable's RandomState argument
-            warnings.simplefilter("ignore", FutureWarning)
-            points, intervals = library.get_interval_estimates(
-                scores,
-                lambda x: np.array([metrics.aggregate_iqm(x)]),
-                reps=reps,
-                random_state=np.random.RandomState(seed),
-            )
+        points, intervals = bootstrap_intervals(
+            scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, seed=seed
+        )
         for method, values in scores.items():
             rows.append(
                 {
