@@ -1,0 +1,97 @@
+"""Probe: what a trained pixel model's embedding and Eq. 15's fit look like on held-out footage.
+
+Loads the models a ``bench_learning.py pixels`` grid saved (its first seed's ``seed<k>.zip``), rolls each
+policy out on the pixel Pendulum's eval split (stochastic actions, 2 episodes of 100 agent steps) and
+prints ``||z||^2`` of phi(s) (mean and std over the states; a LayerNorm output starts at n) and the
+final LayerNorm's mean gain. For a RAPSAC model it also prints, on random pairs of those transitions,
+the two sides of Eq. 15 in the default's form: ``x = d - gamma d'`` (d' between the dynamics model's
+predictions from phi_bar(s)) against the root of the reward-corrected target, their correlation and
+root mean square gap, the mean angles, and the share of pairs whose fit would need an angle above pi
+(docs/learning.md section 4, pixels).
+
+    python benchmarks/probe_saved_model.py results/bench_learning/pixels_1i_s4/runs/PixelPendulum-natural-v0/*/seed4.zip
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+
+import sb3_rap.envs  # noqa: F401  (registers the ids)
+from bench_learning import PIXEL_ENV
+from sb3_rap.experiments.methods import method_class
+from sb3_rap.nn.distances import angle
+
+TASK = "PixelPendulum-natural-v0"
+
+
+def rollout(model, episodes: int = 2, steps: int = 100) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    """(observations, actions, rewards) of the policy's stochastic actions on the eval split."""
+    env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+    observations, actions, rewards = [], [], []
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=100 + episode)
+        for _ in range(steps):
+            action, _ = model.predict(obs, deterministic=False)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            observations.append(obs)
+            actions.append(action)
+            rewards.append(reward)
+            obs = next_obs
+            if terminated or truncated:
+                break
+    return (
+        th.as_tensor(np.array(observations)),
+        th.as_tensor(np.array(actions), dtype=th.float32),
+        th.as_tensor(np.array(rewards), dtype=th.float32)[:, None],
+    )
+
+
+def eq15_fit(model, observations: th.Tensor, actions: th.Tensor, rewards: th.Tensor) -> str:
+    objective = model.objective.eval()
+    k, gamma = float(objective.current_angle_weight()), model.gamma
+    z = model.policy.embed(observations).float()
+    mu = objective.dynamics_head(model.policy.embed(observations, target=True).float(), actions)[0]
+    sigma = objective.reward_head(z)[1]
+    j = th.randperm(len(z), generator=th.Generator().manual_seed(0))
+    d_next = objective.distance(mu, mu[j])
+    x = objective.distance(z, z[j]) - gamma * d_next
+    root = ((rewards - rewards[j]).pow(2) - sigma.pow(2) - sigma[j].pow(2)).clamp_min(0).sqrt()
+    norms = z.pow(2).sum(-1, keepdim=True)
+    asked = (root + gamma * d_next - norms - norms[j]) / k  # the angle theta(z_i, z_j) that fits x = root
+    correlation = np.corrcoef(x.flatten(), root.flatten())[0, 1]
+    return (
+        f"  k {k:g}: x mean {x.mean():.2f} against the target root's {root.mean():.2f} "
+        f"(correlation {correlation:.2f}, rms gap {(x - root).pow(2).mean().sqrt():.2f}); "
+        f"angle of phi(s) {angle(z, z[j]).mean():.2f}, of the predicted next states {angle(mu, mu[j]).mean():.2f}; "
+        f"pairs whose fit needs an angle above pi: {(asked > math.pi).float().mean():.2f}"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("models", nargs="+", help="zips saved by bench_learning.py pixels")
+    args = parser.parse_args()
+    for path in args.models:
+        method = path.split("/")[-2]
+        model = method_class(method.split("+")[0]).load(path, device="cpu")
+        observations, actions, rewards = rollout(model)
+        with th.no_grad():
+            norms = model.policy.embed(observations).float().pow(2).sum(-1)
+            norm_layer = model.policy.critic.features_extractor.head[1]
+            print(
+                f"{method} ({path.split('/')[-1]}): ||z||^2 {norms.mean():.1f} +- {norms.std():.1f} "
+                f"(n = {model.features_dim}), LayerNorm mean gain {norm_layer.weight.abs().mean():.2f}"
+            )
+            if getattr(model, "objective", None) is not None and hasattr(model.objective, "dynamics_head"):
+                print(eq15_fit(model, observations, actions, rewards))
+
+
+if __name__ == "__main__":
+    main()
