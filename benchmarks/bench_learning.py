@@ -372,7 +372,8 @@ def report(out: Path) -> None:
             steps = [p["step"] for p in curves[0]]
             for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
-                colour_m = plt.cm.tab20(colour % 20)  # distinct colours for up to 20 methods
+                # distinct colours: tab10's up to 10 methods (tab20 pairs similar hues), tab20's up to 20
+                colour_m = (plt.cm.tab10 if len(methods) <= 10 else plt.cm.tab20)(colour % 20)
                 ax.plot(steps, np.median(values, 0), label=m, color=colour_m)
                 ax.fill_between(
                     steps,
