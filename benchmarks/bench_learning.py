@@ -275,6 +275,14 @@ def median_and_iqm(scores: dict[str, np.ndarray]) -> tuple[dict, dict]:
     return bootstrap_intervals(scores, agg)
 
 
+def score_cells(m: str, scores: dict[str, np.ndarray], points: dict, intervals: dict) -> str:
+    """``per seed | median [95% CI] | IQM [95% CI]`` of one method's (runs x 1) scores."""
+    med, iqm = points[m]
+    (ml, il), (mh, ih) = intervals[m]
+    per_seed = ", ".join(f"{v:.0f}" for v in scores[m][:, 0])
+    return f"{per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}]"
+
+
 def over_training_table(task_runs: list[dict], methods: list[str], final: dict[str, np.ndarray]) -> list[str]:
     """The mean return over a run's evaluations (the area under its learning curve: how soon it learns),
     and rliable's probability of improvement P(X > Y) over PixelSAC (the same SAC without an objective)
@@ -312,12 +320,7 @@ def over_training_table(task_runs: list[dict], methods: list[str], final: dict[s
             p, ci = bootstrap_intervals(pairs, metrics.probability_of_improvement)
             low, high = np.ravel(ci[m])
             cells.append(f"{np.ravel(p[m])[0]:.2f} [{low:.2f}, {high:.2f}]")
-        med, iqm = points[m]
-        (ml, il), (mh, ih) = intervals[m]
-        per_seed = ", ".join(f"{v:.0f}" for v in means[m][:, 0])
-        lines.append(
-            f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] | {cells[0]} | {cells[1]} |"
-        )
+        lines.append(f"| {m} | {score_cells(m, means, points, intervals)} | {cells[0]} | {cells[1]} |")
     return [*lines, ""]
 
 
@@ -357,23 +360,20 @@ def report(out: Path) -> None:
             rank = np.median([e.get("effective_rank", np.nan) for e in ends])
             cos = np.median([e.get("mean_cosine", np.nan) for e in ends])
             std = np.median([e.get("dimension_std", np.nan) for e in ends])
-            med, iqm = points[m]
-            (ml, il), (mh, ih) = intervals[m]
-            per_seed = ", ".join(f"{v:.0f}" for v in scores[m][:, 0])
             lines.append(
-                f"| {m} | {per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}] "
-                f"| {rank:.1f} | {cos:.2f} | {std:.2f} |"
+                f"| {m} | {score_cells(m, scores, points, intervals)} | {rank:.1f} | {cos:.2f} | {std:.2f} |"
             )
         lines.append("")
         lines += over_training_table(task_runs, methods, scores)
         fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
+        # distinct colours: tab10's up to 10 methods (tab20 pairs similar hues), tab20's up to 20
+        cmap = plt.cm.tab10 if len(methods) <= 10 else plt.cm.tab20
         for colour, m in enumerate(methods):
             curves = [r["curve"] for r in task_runs if r["method"] == m]
             steps = [p["step"] for p in curves[0]]
             for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
-                # distinct colours: tab10's up to 10 methods (tab20 pairs similar hues), tab20's up to 20
-                colour_m = (plt.cm.tab10 if len(methods) <= 10 else plt.cm.tab20)(colour % 20)
+                colour_m = cmap(colour % cmap.N)
                 ax.plot(steps, np.median(values, 0), label=m, color=colour_m)
                 ax.fill_between(
                     steps,

@@ -22,7 +22,7 @@ import numpy as np
 import torch as th
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV
+from bench_learning import PIXEL_ENV, method_spec
 from sb3_rap.experiments.methods import method_class
 from sb3_rap.nn.distances import angle
 
@@ -80,7 +80,7 @@ def main() -> None:
     args = parser.parse_args()
     for path in args.models:
         method = path.split("/")[-2]
-        model = method_class(method.split("+")[0]).load(path, device="cpu")
+        model = method_class(method_spec(method)[0]).load(path, device="cpu")
         observations, actions, rewards = rollout(model)
         with th.no_grad():
             norms = model.policy.embed(observations).float().pow(2).sum(-1)
