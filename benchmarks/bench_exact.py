@@ -60,8 +60,10 @@ def make_encoder(observation: str) -> torch.nn.Module:
 
 
 def make_objective(name: str, k: float):
-    if name == "rap":
-        return exact_benchmark_rap_objective(FEATURES, 2, k, HIDDEN), partial(rap_distance, k=k)
+    """``name``: "mico", or "rap" (Eq. 15's square), "rap-root" (RAPSAC's default form), "rap-scaled_square"."""
+    if name.startswith("rap"):
+        form = name.removeprefix("rap-") if "-" in name else "square"
+        return exact_benchmark_rap_objective(FEATURES, 2, k, HIDDEN, form), partial(rap_distance, k=k)
     return MICoObjective(beta=k), partial(mico_distance, beta=k)
 
 
@@ -86,6 +88,7 @@ def main() -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--out", default="results/bench_exact")
+    parser.add_argument("--objectives", nargs="+", help="only these (default: all), e.g. rap-root mico")
     args = parser.parse_args()
     torch.set_num_threads(1)
     mdp = noisy_chain()
@@ -93,9 +96,13 @@ def main() -> None:
     i, j = np.triu_indices(N_STATES, k=1)
     between = spearmanr(exact_rap[i, j], exact_shift[i, j]).statistic
     print(f"exact RAP vs exact shift-MICo: Spearman {between:.3f}")
-    # objective, k (RAP's angle weight or MICo's beta): the paper's values, and RAP with a k that lets
-    # ||x||^2 + ||y||^2 + k theta order a chain's pairs (docs/metrics.md)
-    variants = [("rap", 1e-5), ("rap", 10.0), ("mico", 0.1), ("mico", 10.0)]
+    # objective, k (RAP's angle weight or MICo's beta): the paper's values, and a k that lets
+    # ||x||^2 + ||y||^2 + k theta order a chain's pairs (docs/metrics.md); "rap-root" is the form of
+    # RAPSAC's default (x fitted to the target's root, weight 0.1), "rap-scaled_square" the form whose
+    # minimiser over reward noise is Eq. 12's (sb3_rap.nn.losses.rap_loss)
+    variants = [("rap", 1e-5), ("rap", 10.0), ("rap-root", 1e-5), ("rap-root", 10.0)]
+    variants += [("rap-scaled_square", 1e-5), ("rap-scaled_square", 10.0), ("mico", 0.1), ("mico", 10.0)]
+    variants = [v for v in variants if not args.objectives or v[0] in args.objectives]
     rows = []
     start = time.time()
     for observation in ("vector", "pixels"):

@@ -75,6 +75,32 @@ def test_rap_loss_root_form_fits_x_to_the_targets_root():
         rap_loss(*equal, 0.5, form="cube")
 
 
+def test_rap_loss_scaled_square_hand_values():
+    # the signed-square test's pairs: target 4 and 4, so m = mean |target| = 4; x = -2 and +2
+    # pair 1: (x|x| - 4)^2 / (4 (x^2 + m)) = 64 / 32 = 2 ; pair 2: 0 -> mean 1
+    d_next, r_i, r_j, s = torch.tensor([6.0, 6.0]), torch.tensor([2.0, 2.0]), torch.zeros(2), torch.zeros(2)
+    d = torch.tensor([1.0, 5.0], requires_grad=True)
+    loss = rap_loss(d, d_next, r_i, r_j, s, s, 0.5, form="scaled_square")
+    assert loss.item() == pytest.approx(1.0)
+    loss.backward()  # (x|x| - 4) |x| / (x^2 + m) / 2 = -8 * 2 / 8 / 2 = -1: the scale has no gradient
+    assert d.grad.tolist() == pytest.approx([-1.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("form", "minimiser", "other"), [("scaled_square", 1.0, 1.25**0.5), ("root", 1.25**0.5, 1.0)]
+)
+def test_rap_loss_minimiser_over_reward_noise(form, minimiser, other):
+    # one pair, two noise draws: r_i - r_j = 3 and 1, sigma_i = sigma_j = sqrt(2) -> targets 9 - 4 = 5 and
+    # 1 - 4 = -3, mean 1 = (E r_i - E r_j)^2 - 1 (Eq. 11 with a noise variance of 1 in the difference).
+    # d_next = 0, so x = d. The scaled square's minimiser is sqrt(mean target) = 1; the root's is the mean
+    # of the clamped roots, (sqrt(5) + 0) / 2 = sqrt(1.25): d/dx at the other form's minimiser is not 0.
+    r_i, r_j, s = torch.tensor([3.0, 1.0]), torch.zeros(2), torch.full((2,), 2.0**0.5)
+    for x, zero in ((minimiser, True), (other, False)):
+        d = torch.full((2,), x, requires_grad=True)
+        rap_loss(d, torch.zeros(2), r_i, r_j, s, s, 0.5, form=form).backward()
+        assert (abs(d.grad.sum().item()) < 1e-5) is zero
+
+
 def test_rap_loss_gradient_flows_only_through_d():
     d = torch.tensor([3.0], requires_grad=True)
     d_next = torch.tensor([2.0], requires_grad=True)

@@ -94,3 +94,6 @@ def test_the_exact_benchmark_keeps_the_paper_plain_dynamics_head():
     # docs/learning.md section 5 was measured with it; RAPSAC's default head is residual
     objective = exact_benchmark_rap_objective(features_dim=8, n_actions=2, angle_weight=10.0, hidden=16)
     assert not objective.dynamics_head.residual and objective.angle_weight == 10.0
+    assert (objective.form, objective.rap_coef) == ("square", 0.5)
+    root = exact_benchmark_rap_objective(8, 2, angle_weight=10.0, hidden=16, form="root")
+    assert (root.form, root.rap_coef, root.dynamics_head.residual) == ("root", 0.1, False)

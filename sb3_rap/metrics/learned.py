@@ -147,12 +147,21 @@ def train_rap_encoder(
 
 
 def exact_benchmark_rap_objective(
-    features_dim: int, n_actions: int, angle_weight: float, hidden: int
+    features_dim: int, n_actions: int, angle_weight: float, hidden: int, form: str = "square"
 ) -> RAPObjective:
-    """The RAP objective of the learned-against-exact comparison: ``RAPSAC``'s default loss with the
-    paper's plain dynamics head, with which docs/learning.md section 5 was measured."""
+    """The RAP objective of the learned-against-exact comparison, with the paper's plain dynamics head,
+    with which docs/learning.md section 5 was measured: Eq. 15's square (``form="square"``, weight 0.5),
+    or a form with a gradient linear in the distances (``"root"``, the form of ``RAPSAC``'s default, or
+    ``"scaled_square"``) at the default's weight 0.1."""
+    rap_coef = 0.5 if form == "square" else 0.1
     return RAPObjective(
-        features_dim, n_actions, angle_weight=angle_weight, hidden=hidden, residual_dynamics=False
+        features_dim,
+        n_actions,
+        rap_coef=rap_coef,
+        angle_weight=angle_weight,
+        form=form,
+        hidden=hidden,
+        residual_dynamics=False,
     )
 
 

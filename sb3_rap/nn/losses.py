@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch.nn.functional as F
 from torch import Tensor
 
-RAP_FORMS = ("square", "signed_square", "root")
+RAP_FORMS = ("square", "signed_square", "root", "scaled_square")
 
 
 def gaussian_nll(target: Tensor, mu: Tensor, sigma: Tensor) -> Tensor:
@@ -42,6 +42,13 @@ def rap_loss(
     for ``x >= 0``, the one root ``+sqrt(target)`` for a positive target. ``form="root"`` fits ``x`` to
     ``sqrt(max(target, 0))``: the same minimisers as Eq. 15 on the operator's side (``+sqrt(target)``, and
     ``x = 0`` where the target is <= 0), with a gradient linear in ``x`` where Eq. 15's is cubic.
+    Over noisy rewards, though, its minimiser is the mean of the sampled roots, not the root of the
+    mean target ``E(r_i - r_j)^2 - Var r_i - Var r_j`` that Eq. 11 corrects: a pair of equal mean
+    rewards keeps ``x > 0`` from its noise, as in shift-MICo's ``E|r_i - r_j|`` (docs/learning.md 5).
+    ``form="scaled_square"`` fits ``x |x|`` to the target, each pair's squared error divided by
+    ``4 (x^2 + m)`` without gradient (``m`` the batch mean of ``|target|``): a Gauss-Newton step on
+    ``x |x| = E target``, whose minimiser over the noise is Eq. 12's ``|E r_i - E r_j|``, with a gradient
+    about ``2 (x - sqrt(target))`` near it and linear in ``x`` far from it.
 
     :param d: embedding distance d(phi(s_i), phi(s_j)) (carries the encoder gradient)
     :param d_next: distance of the expected next states; a target, detached here
@@ -52,7 +59,8 @@ def rap_loss(
     :param gamma: discount
     :param reward_correction: subtract the variances (Eq. 11); False is App. D.1's ablation
     :param huber: smooth-L1 instead of the square (the released code's choice)
-    :param form: "square" (Eq. 15), "signed_square" or "root" (ours: the operator's root only)
+    :param form: "square" (Eq. 15), "signed_square", "root" or "scaled_square" (ours: the operator's
+        root only)
     """
     if form not in RAP_FORMS:
         raise ValueError(f"form must be one of {RAP_FORMS}, got {form!r}")
@@ -63,7 +71,10 @@ def rap_loss(
     if form == "root":
         lhs, target = x, target.clamp_min(0).sqrt()
     else:
-        lhs = x * x.abs() if form == "signed_square" else x.pow(2)
+        lhs = x * x.abs() if form in ("signed_square", "scaled_square") else x.pow(2)
+    if form == "scaled_square":  # the same scale for every noise draw of a pair: E target is kept
+        scale = (4 * (x.detach().pow(2) + target.abs().mean())).clamp_min(1e-12).sqrt()
+        lhs, target = lhs / scale, target / scale
     if huber:
         return F.smooth_l1_loss(lhs, target)
     return (lhs - target).pow(2).mean()
