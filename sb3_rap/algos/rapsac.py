@@ -111,8 +111,10 @@ class RAPSAC(MetricSAC):
     :param next_state_distance: "rap" (RAP distance of predicted means) or "w2" (preset)
     :param rap_huber: smooth-L1 RAP loss instead of squared (preset)
     :param rap_form: what the RAP loss fits, with ``x = d - gamma d'``: "square" (Eq. 15, ``x^2`` to the
-        reward-corrected target), "signed_square" (``x |x|``) or "root" (``x`` to the target's square root,
-        the operator's root of Eq. 15 with a gradient linear in ``x``) (preset); docs/learning.md 1h, 1i
+        reward-corrected target), "signed_square" (``x |x|``), "root" (``x`` to the target's square root,
+        the operator's root of Eq. 15 with a gradient linear in ``x``) or "scaled_square" (``x |x|`` with a
+        Gauss-Newton scale: Eq. 15's minimiser over reward noise and a gradient linear in ``x``) (preset);
+        docs/learning.md 1h, 1i, 5
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
     :param residual_dynamics: the dynamics head predicts the change of the embedding,

@@ -44,7 +44,7 @@ class RAPObjective(AuxiliaryObjective):
     :param next_state_distance: "rap" or "w2", see above
     :param huber: smooth-L1 instead of the squared RAP loss
     :param form: what is fitted, ``x = d - gamma d'``: "square" (Eq. 15's ``x^2`` to the target),
-        "signed_square" (``x |x|``) or "root" (``x`` to the target's root); see ``rap_loss``
+        "signed_square" (``x |x|``), "root" (``x`` to the target's root) or "scaled_square"; see ``rap_loss``
     :param hidden: width of the heads
     :param reward_sigma_bounds: (min, max) of the reward std
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
