@@ -48,7 +48,7 @@ def test_defaults_are_table_2_dmc_column():
     assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.1, 1e-4, 10.0)
     # the default's RAP update (docs/learning.md 1i); Table 2's alpha_RAP and Algorithm 1's separate
     # step are the presets'
-    assert (model.aux_update, model.objective.form) == ("joint", "root")
+    assert (model.aux_update, model.objective.form) == ("joint", "scaled_square")
     for preset in ("paper", "official"):
         literal = RAPSAC("CnnPolicy", TinyImageEnv(size=84), buffer_size=10, device="cpu", preset=preset)
         assert (literal.rap_coef, literal.aux_update, literal.objective.form) == (0.5, "separate", "square")
@@ -267,7 +267,7 @@ def test_save_load_keeps_preset_and_ablation_options(tmp_path):
         (1e-4, 1.0),
     )
     assert loaded.objective.reward_correction is False and loaded.objective.learned_dynamics is False
-    assert loaded.objective.form == "signed_square" and tiny_rapsac().objective.form == "root"
+    assert loaded.objective.form == "signed_square" and tiny_rapsac().objective.form == "scaled_square"
 
 
 @pytest.mark.parametrize(

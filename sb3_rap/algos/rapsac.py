@@ -16,11 +16,12 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 # "default": the same equations with the next-state term computed from the target encoder's phi_bar(s),
 # a target as the text after Eq. 15 names it, and an angle weight k = 10 of the order of the embedding's
 # norms, so that Def. 5.4 can rank pairs by direction, and a dynamics head that predicts the embedding's
-# change, so that its first predictions are not the origin; Eq. 15's x^2 fitted as x to the target's root
-# (the operator's root, a gradient linear in x: the square's quartic scale switched Algorithm 1's RAP step
-# off under Adam and then ran away), in one backward with the TD loss at weight 0.1, where the separate
-# step's Adam would give RAP the critic's step size whatever its weight; the literal form broke learning
-# (docs/learning.md, section 1i).
+# change, so that its first predictions are not the origin; Eq. 15's x |x| fitted to its target with a
+# Gauss-Newton scale (Eq. 15's minimiser over reward noise, a gradient linear in x: the square's quartic
+# scale switched Algorithm 1's RAP step off under Adam and then ran away, and the target's root leaned the
+# metric towards shift-MICo), in one backward with the TD loss at weight 0.1, where the separate step's
+# Adam would give RAP the critic's step size whatever its weight; the literal form broke learning
+# (docs/learning.md, sections 1i and 1k).
 # "official": the authors' released code.
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
@@ -29,7 +30,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     angle_weight=RAP_DEFAULTS["angle_weight"],
     next_state_distance=RAP_DEFAULTS["next_state_distance"],
     rap_huber=RAP_DEFAULTS["huber"],
-    rap_form="root",
+    rap_form="scaled_square",
     reward_coef=RAP_DEFAULTS["reward_coef"],
     reward_sigma_bounds=RAP_DEFAULTS["reward_sigma_bounds"],
     critic_loss=SAC_DEFAULTS["critic_loss"],
@@ -79,11 +80,13 @@ class RAPSAC(MetricSAC):
     and turns a LayerNorm embedding towards one direction on pixels (section 1b). Its dynamics head
     predicts the change of the embedding (``residual_dynamics``): an untrained plain head predicts
     next states near the origin, and the first RAP targets then pull every pair together (section 1g).
-    It fits ``x = d - gamma d'`` to the root of Eq. 15's reward-corrected target (``rap_form="root"``:
-    the operator's root, with a gradient linear in ``x``) in one backward with the TD loss, RAP at
-    weight 0.1 (``aux_update="joint"``, ``rap_coef=0.1``): Eq. 15's square is quartic in the distances,
-    and under Algorithm 1's separate Adam step it diverged at the start, which left the RAP step about
-    1e-3 of the critic's for thousands of updates, and then ran away once Adam forgot (section 1i).
+    It fits Eq. 15's ``x |x|``, with ``x = d - gamma d'``, to the reward-corrected target with a
+    Gauss-Newton scale (``rap_form="scaled_square"``: Eq. 15's minimiser over reward noise, a gradient
+    linear in ``x``) in one backward with the TD loss, RAP at weight 0.1 (``aux_update="joint"``,
+    ``rap_coef=0.1``): Eq. 15's square is quartic in the distances, and under Algorithm 1's separate
+    Adam step it diverged at the start, which left the RAP step about 1e-3 of the critic's for
+    thousands of updates, and then ran away once Adam forgot (section 1i); fitting ``x`` to the
+    target's root instead (``"root"``) leans the metric towards shift-MICo (sections 1k, 5).
     ``angle_weight="auto"`` sets ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean
     square of the rewards (section 1f: it met the state targets and collapsed on the pixel
     Pendulum, whose rewards carry a large constant offset). A terminated

@@ -151,8 +151,8 @@ def exact_benchmark_rap_objective(
 ) -> RAPObjective:
     """The RAP objective of the learned-against-exact comparison, with the paper's plain dynamics head,
     with which docs/learning.md section 5 was measured: Eq. 15's square (``form="square"``, weight 0.5),
-    or a form with a gradient linear in the distances (``"root"``, the form of ``RAPSAC``'s default, or
-    ``"scaled_square"``) at the default's weight 0.1."""
+    or a form with a gradient linear in the distances (``"root"``, or ``"scaled_square"``, the form of
+    ``RAPSAC``'s default) at the default's weight 0.1."""
     rap_coef = 0.5 if form == "square" else 0.1
     return RAPObjective(
         features_dim,
