@@ -46,7 +46,7 @@ def test_defaults_are_table_2_dmc_column():
     assert (model.tau, model.encoder_tau) == (0.01, 0.05)
     assert (model.target_update_interval, model.actor_update_interval) == (2, 2)
     assert (model.rap_coef, model.dynamics_coef, model.angle_weight) == (0.1, 1e-4, 10.0)
-    # the default's RAP update (docs/learning.md 1i); Table 2's alpha_RAP and Algorithm 1's separate
+    # the default's RAP update (docs/learning.md 1i, 1k); Table 2's alpha_RAP and Algorithm 1's separate
     # step are the presets'
     assert (model.aux_update, model.objective.form) == ("joint", "scaled_square")
     for preset in ("paper", "official"):
