@@ -31,8 +31,8 @@ STATE_METHODS = (
     "rapsac+learned_dynamics=False",
     "micosac",
     "dbcsac",
-    "rapsac+angle_weight=1e-05",
-    "rapsac+absorbing_terminals=False",  # the default's two departures, undone
+    "rapsac+metric_units=fixed",  # the default's departures, undone one at a time
+    "rapsac+absorbing_terminals=False",
 )
 # Shared by every method on the state tasks (the protocol for Pendulum).
 STATE_KWARGS = dict(
@@ -42,7 +42,7 @@ STATE_KWARGS = dict(
 # DMC cartpole-swingup is the longer run (--tasks DMC-cartpole-swingup-natural-v0 --steps 50000): on 2 CPU
 # cores it needs hours per run before PixelSAC clears the constant action (docs/learning.md).
 PIXEL_TASKS = ("PixelPendulum-natural-v0",)
-PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac", "rapsac+angle_weight=1e-05")
+PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac", "rapsac+metric_units=fixed")
 PIXEL_ENV = {
     "PixelPendulum-natural-v0": dict(image_size=48),
     "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True),

@@ -1,14 +1,18 @@
 """Probe: how an objective moves the encoder's final LayerNorm and the embedding's direction.
 
-Trains one method on the pixel Pendulum with bench_learning's pixel settings and prints, every 250
+Trains one method on the pixel Pendulum with bench_learning's pixel settings (or, with ``--task``, on
+another of its tasks with that task's settings) and prints, every 250
 agent steps, on a replay batch of 256: ``||z||^2``, the squared norm of the mean embedding, the share of
-``||z||^2`` in the 10% of dimensions with the largest LayerNorm gain, the LayerNorm's ``||bias||^2`` and
+``||z||^2`` in the 10% of dimensions with the largest LayerNorm gain, the LayerNorm's input variance and
+the share of its normalised input in the 10% of dimensions with the smallest gain, its ``||bias||^2`` and
 mean gain, and the collapse diagnostics (docs/learning.md, section 1b). For RAPSAC it also prints the two
 sides of Eq. 15 on random pairs: the mean angle theta of phi(s), of the dynamics model's predicted next
 states and ``||mu_P||^2``, the mean ``d - gamma d'`` and the mean reward term ``|r_i - r_j|``
-(docs/learning.md, section 1g).
+(docs/learning.md, section 1g); with fitted units (section 1l) the norm unit c, and k is the angle unit.
 
     python benchmarks/probe_layernorm.py rapsac+angle_weight=1e-05 --seed 0 --steps 2500
+    python benchmarks/probe_layernorm.py rapsac+metric_units=fixed --task InvertedDoublePendulum-v5 \
+        --steps 4000 --every 1000
 """
 
 from __future__ import annotations
@@ -21,24 +25,29 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, PIXEL_KWARGS, evaluate, make_model
+from bench_learning import PIXEL_ENV, PIXEL_KWARGS, PIXEL_TASKS, STATE_KWARGS, evaluate, make_model
 from sb3_rap.nn.collapse import collapse_diagnostics
 from sb3_rap.nn.distances import angle
 from sb3_rap.objectives.rap import RAPObjective
 
-TASK = "PixelPendulum-natural-v0"
-
 
 def layernorm_row(model, step: int) -> dict:
     data = model.replay_buffer.sample(256)
-    norm = model.policy.critic.features_extractor.head[1]
+    encoder = model.policy.critic.features_extractor
+    norm = encoder.head[1]
     with th.no_grad():
         z = model.policy.embed(data.observations).float()
-        top_gain = norm.weight.abs().argsort(descending=True)[: max(1, z.shape[1] // 10)]
+        order = norm.weight.abs().argsort(descending=True)
+        top_gain, low_gain = order[: max(1, z.shape[1] // 10)], order[-max(1, z.shape[1] // 10) :]
         squared = z.pow(2)
+        trunk, _ = model.policy.trunk_and_embed(data.observations)
+        pre = encoder.head[0](trunk).float()  # the LayerNorm's input
+        normalised = th.nn.functional.layer_norm(pre, pre.shape[-1:], eps=norm.eps).pow(2)
         return {
             "step": step,
             "z_norm2": float(squared.sum(1).mean()),
+            "input_var": float(pre.var(1, unbiased=False).mean()),
+            "low_gain_input_share": float(normalised[:, low_gain].sum(1).mean() / normalised.sum(1).mean()),
             "mean_z_norm2": float(z.mean(0).pow(2).sum()),
             "top_gain_share": float(squared[:, top_gain].sum(1).mean() / squared.sum(1).mean()),
             "bias_norm2": float(norm.bias.pow(2).sum()),
@@ -60,7 +69,9 @@ def rap_terms(model, data, z) -> dict:
     d = objective.distance(z, z[j])
     d_next = objective.distance(mu_next, mu_next[j])
     rewards = data.rewards.squeeze(-1)
+    units = {} if objective.units is None else {"norm_unit": float(objective.units.units()[0])}
     return {
+        **units,
         "k": float(objective.current_angle_weight()),
         "theta": float(angle(z, z[j]).mean()),
         "theta_next": float(angle(mu_next, mu_next[j]).mean()),
@@ -75,15 +86,19 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("method", help="a bench_learning method label, e.g. rapsac+angle_weight=1e-05")
+    parser.add_argument("--task", default=PIXEL_TASKS[0], help="a pixel task of PIXEL_ENV or a state task")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=2500)
     parser.add_argument("--every", type=int, default=250)
     args = parser.parse_args()
     th.set_num_threads(1)
-    env = gym.make(TASK, **PIXEL_ENV[TASK])
-    eval_env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
-    model = make_model(args.method, env, args.seed, PIXEL_KWARGS)
-    learning_starts = PIXEL_KWARGS["learning_starts"]
+    pixels = args.task in PIXEL_ENV
+    env_kwargs = PIXEL_ENV.get(args.task, {})
+    env = gym.make(args.task, **env_kwargs)
+    eval_env = gym.make(args.task, **env_kwargs, **({"split": "eval"} if pixels else {}))
+    kwargs = PIXEL_KWARGS if pixels else STATE_KWARGS
+    model = make_model(args.method, env, args.seed, kwargs)
+    learning_starts = kwargs["learning_starts"]
 
     class Probe(BaseCallback):
         def _on_step(self) -> bool:

@@ -28,7 +28,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from sb3_rap.experiments.validation import parameters
 from sb3_rap.nn.init import WEIGHT_INITS
 from sb3_rap.nn.losses import RAP_FORMS
-from sb3_rap.objectives.rap import NEXT_STATE_DISTANCES, NEXT_STATE_ENCODERS, REWARD_SCALES
+from sb3_rap.objectives.rap import METRIC_UNITS, NEXT_STATE_DISTANCES, NEXT_STATE_ENCODERS, REWARD_SCALES
 
 
 class Rule:
@@ -332,6 +332,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "next_state_encoder": optional(OneOf(NEXT_STATE_ENCODERS)),
     "absorbing_terminals": FLAG,
     "reward_scale": OneOf(REWARD_SCALES),
+    "metric_units": optional(OneOf(METRIC_UNITS)),
     "head_hidden": POSITIVE_INT,
     "critic_loss": optional(ALGORITHM_RULES["critic_loss"]),
     "max_grad_norm": ALGORITHM_RULES["max_grad_norm"],

@@ -49,9 +49,12 @@ def test_defaults_are_table_2_dmc_column():
     # the default's RAP update (docs/learning.md 1i, 1k); Table 2's alpha_RAP and Algorithm 1's separate
     # step are the presets'
     assert (model.aux_update, model.objective.form) == ("joint", "scaled_square")
+    # Def. 5.4's parts in fitted units (docs/learning.md 1l); the presets measure them in its fixed ones
+    assert model.metric_units == "fitted" and model.objective.units is not None
     for preset in ("paper", "official"):
         literal = RAPSAC("CnnPolicy", TinyImageEnv(size=84), buffer_size=10, device="cpu", preset=preset)
         assert (literal.rap_coef, literal.aux_update, literal.objective.form) == (0.5, "separate", "square")
+        assert literal.objective.units is None
     assert model.actor.log_std_bounds == (-10.0, 2.0)
     encoder = model.policy.encoder
     convs = [m for m in encoder.convs if isinstance(m, torch.nn.Conv2d)]
@@ -452,3 +455,24 @@ def test_a_model_saved_before_actor_encoder_existed_loads_with_its_shared_actor(
     np.testing.assert_array_equal(
         loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
     )
+
+
+def test_a_model_saved_before_fitted_units_existed_loads_in_the_fixed_units_it_learned_in(tmp_path):
+    """Its saved objective has no ``units``: it is rebuilt with metric_units="fixed" and measures the
+    same distances as before."""
+    model = tiny_rapsac(metric_units="fixed")
+    model.learn(40)
+    model.save(tmp_path / "old.zip")
+    # an old save has no metric_units: the class default, "fitted", is what it would get
+    loaded = RAPSAC.load(tmp_path / "old.zip", custom_objects={"metric_units": "fitted"}, device="cpu")
+    assert loaded.metric_units == "fixed" and loaded.objective.units is None
+    z = torch.randn(3, loaded.features_dim)
+    torch.testing.assert_close(
+        loaded.objective.distance(z, z.roll(1, 0)), model.objective.distance(z, z.roll(1, 0))
+    )
+    fitted = tiny_rapsac()
+    fitted.learn(40)
+    fitted.save(tmp_path / "new.zip")
+    again = RAPSAC.load(tmp_path / "new.zip", device="cpu")
+    assert again.metric_units == "fitted"
+    torch.testing.assert_close(again.objective.units.units(), fitted.objective.units.units())

@@ -276,13 +276,21 @@ class MetricSAC(SAC):
         exact_match: bool = True,
         device: th.device | str = "auto",
     ) -> None:
-        """SB3's; a model saved with the actor on the critic's embedding and no ``actor_encoder`` in its
-        policy_kwargs (saved before the option existed) is rebuilt with ``actor_encoder="shared"`` first."""
+        """SB3's, after ``_match_saved``: a model saved before one of its options existed is first
+        rebuilt in the form it was saved in."""
         params: dict[str, Any]
         if isinstance(load_path_or_dict, dict):
             params = load_path_or_dict
         else:
             _, params, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)
+        self._match_saved(params)
+        super().set_parameters(params, exact_match=exact_match, device=device)
+
+    def _match_saved(self, params: dict[str, Any]) -> None:
+        """A model saved with the actor on the critic's embedding and no ``actor_encoder`` in its
+        policy_kwargs (saved before the option existed) is rebuilt with ``actor_encoder="shared"``.
+
+        :param params: the saved state dicts, by name"""
         own = "actor.features_extractor."
         saved_shared = any(
             k.startswith(own) and not k.startswith(own + "head.") for k in params.get("policy", {})
@@ -290,7 +298,6 @@ class MetricSAC(SAC):
         if saved_shared and self.policy.actor_encoder == "tied":
             self.policy_kwargs = {**self.policy_kwargs, "actor_encoder": "shared"}
             self._setup_model()
-        super().set_parameters(params, exact_match=exact_match, device=device)
 
     def learn(  # noqa: PYI019 - typing.Self is Python 3.11+ (python_requires >=3.10)
         self: SelfMetricSAC,

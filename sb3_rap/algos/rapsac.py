@@ -38,6 +38,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     aux_update="joint",
     next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
+    metric_units="fitted",
 )
 PRESETS: dict[str, dict[str, Any]] = {
     "default": _DEFAULT_PRESET,
@@ -49,6 +50,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "aux_update": SAC_DEFAULTS["aux_update"],
         "next_state_encoder": "online",
         "residual_dynamics": False,
+        "metric_units": "fixed",
     },
     "official": {
         **_DEFAULT_PRESET,
@@ -64,6 +66,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "max_grad_norm": 40.0,
         "next_state_encoder": "online",
         "residual_dynamics": False,
+        "metric_units": "fixed",
     },
 }
 
@@ -162,6 +165,7 @@ class RAPSAC(MetricSAC):
         next_state_encoder: str | None = None,
         absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
         reward_scale: str = RAP_DEFAULTS["reward_scale"],
+        metric_units: str | None = None,
         head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: str | None = None,
         max_grad_norm: float | None = None,
@@ -183,6 +187,7 @@ class RAPSAC(MetricSAC):
             aux_update=aux_update,
             residual_dynamics=residual_dynamics,
             next_state_encoder=next_state_encoder,
+            metric_units=metric_units,
         )
         resolved = {k: PRESETS[preset][k] if v is None else v for k, v in given.items()}
         super().__init__(
@@ -204,6 +209,7 @@ class RAPSAC(MetricSAC):
         self.next_state_encoder = resolved["next_state_encoder"]
         self.absorbing_terminals = absorbing_terminals
         self.reward_scale = reward_scale
+        self.metric_units = resolved["metric_units"]
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -212,6 +218,15 @@ class RAPSAC(MetricSAC):
         self.reward_coef = resolved["reward_coef"]
         self.reward_sigma_bounds = tuple(resolved["reward_sigma_bounds"])
         if _init_setup_model:
+            self._setup_model()
+
+    def _match_saved(self, params: dict[str, Any]) -> None:
+        """MetricSAC's; a model saved before fitted units existed (no ``units`` in its saved objective)
+        is rebuilt with ``metric_units="fixed"``, the units it was trained in."""
+        super()._match_saved(params)
+        saved = params.get("objective", {})
+        if self.metric_units == "fitted" and not any(k.startswith("units.") for k in saved):
+            self.metric_units = "fixed"
             self._setup_model()
 
     def _make_objective(self) -> RAPObjective:
@@ -234,4 +249,5 @@ class RAPSAC(MetricSAC):
             next_state_encoder=self.next_state_encoder,
             absorbing_terminals=self.absorbing_terminals,
             reward_scale=self.reward_scale,
+            metric_units=self.metric_units,
         )

@@ -19,6 +19,17 @@ def gaussian_nll(target: Tensor, mu: Tensor, sigma: Tensor) -> Tensor:
     return (0.5 * ((target - mu) / sigma).pow(2) + sigma.log()).mean()
 
 
+def rap_target(
+    r_i: Tensor, r_j: Tensor, sigma_i: Tensor, sigma_j: Tensor, reward_correction: bool = True
+) -> Tensor:
+    """Eq. 15's reward-corrected target ``|r_i - r_j|^2 - sigma_i^2 - sigma_j^2`` (Eq. 11), without gradient
+    into the reward head; ``reward_correction=False`` (App. D.1's ablation) keeps ``|r_i - r_j|^2``."""
+    target = (r_i.float() - r_j.float()).pow(2)
+    if reward_correction:
+        target = target - sigma_i.detach().float().pow(2) - sigma_j.detach().float().pow(2)
+    return target
+
+
 def rap_loss(
     d: Tensor,
     d_next: Tensor,
@@ -65,9 +76,7 @@ def rap_loss(
     if form not in RAP_FORMS:
         raise ValueError(f"form must be one of {RAP_FORMS}, got {form!r}")
     x = d.float() - gamma * d_next.detach().float()
-    target = (r_i.float() - r_j.float()).pow(2)
-    if reward_correction:
-        target = target - sigma_i.detach().float().pow(2) - sigma_j.detach().float().pow(2)
+    target = rap_target(r_i, r_j, sigma_i, sigma_j, reward_correction)
     if form == "root":
         lhs, target = x, target.clamp_min(0).sqrt()
     else:

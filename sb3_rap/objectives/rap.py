@@ -7,14 +7,16 @@ import math
 import torch
 from torch import Tensor
 
-from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
+from sb3_rap.nn.distances import angle, per_dim_gaussian_w2
 from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
-from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss
+from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss, rap_target
+from sb3_rap.nn.metric_units import MetricUnits
 from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
 NEXT_STATE_DISTANCES = ("rap", "w2")
 NEXT_STATE_ENCODERS = ("online", "target")
 REWARD_SCALES = ("none", "std")
+METRIC_UNITS = ("fixed", "fitted")
 
 
 class RAPObjective(AuxiliaryObjective):
@@ -56,6 +58,9 @@ class RAPObjective(AuxiliaryObjective):
     :param reward_scale: "std" measures the rewards of the RAP target in units of their running std
         (a constant factor on the whole metric, so its ranking and Thm 5.3's bound keep their form);
         "none" uses them as they are
+    :param metric_units: "fixed": Def. 5.4 with unit norms and ``k = angle_weight``; "fitted": the norm
+        and angle parts in units fitted to the targets (:class:`MetricUnits`, ``angle_weight`` the angle
+        unit before the first batch); needs ``next_state_distance="rap"``
     """
 
     learns_distance = True
@@ -83,6 +88,7 @@ class RAPObjective(AuxiliaryObjective):
         next_state_encoder: str = "target",
         absorbing_terminals: bool = True,
         reward_scale: str = "none",
+        metric_units: str = "fixed",
     ) -> None:
         super().__init__()
         if reward_scale not in REWARD_SCALES:
@@ -118,17 +124,39 @@ class RAPObjective(AuxiliaryObjective):
         self.absorbing_terminals = absorbing_terminals
         # phi_bar(s) feeds the dynamics model's prediction only when the next states are learned
         self.needs_target_embedding = learned_dynamics and next_state_encoder == "target"
+        if metric_units not in METRIC_UNITS:
+            raise ValueError(f"metric_units must be one of {METRIC_UNITS}, got {metric_units!r}")
+        if metric_units == "fitted" and (next_state_distance != "rap" or angle_weight == "auto"):
+            raise ValueError(
+                "metric_units='fitted' fits the units of Def. 5.4's norm and angle parts: it needs "
+                f"next_state_distance='rap' (got {next_state_distance!r}) and a number for angle_weight, the "
+                f"angle unit before the first fit (got {angle_weight!r})"
+            )
+        self.units = MetricUnits(float(angle_weight)) if metric_units == "fitted" else None
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
         self.dynamics_head = DynamicsHead(
             features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics
         )
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
-        return rap_distance(x, y, self.current_angle_weight())  # Def. 5.4
+        """Def. 5.4, ``||x||^2 + ||y||^2 + k theta(x, y)``, each part in its current unit."""
+        return self._combine(*self._parts(x, y))
+
+    @staticmethod
+    def _parts(x: Tensor, y: Tensor) -> tuple[Tensor, Tensor]:
+        """Def. 5.4's norm part ``||x||^2 + ||y||^2`` and angle part ``theta(x, y)``."""
+        x, y = x.float(), y.float()
+        return x.pow(2).sum(-1) + y.pow(2).sum(-1), angle(x, y)
+
+    def _combine(self, norm_part: Tensor, angle_part: Tensor) -> Tensor:
+        norm_unit = 1.0 if self.units is None else self.units.units()[0]
+        return norm_unit * norm_part + self.current_angle_weight() * angle_part
 
     def current_angle_weight(self) -> float | Tensor:
         """k of Def. 5.4: the number given, or with "auto" a tensor set by the training batches so far
-        (read without a host synchronisation while training)."""
+        (read without a host synchronisation while training); with fitted units, the fitted angle unit."""
+        if self.units is not None:
+            return self.units.units()[1]
         if self.angle_weight != "auto":
             return float(self.angle_weight)
         if not self.training and float(self.reward_ms) < 0:
@@ -161,32 +189,39 @@ class RAPObjective(AuxiliaryObjective):
             "dynamics_mse": float((mu_next - batch.z_next).pow(2).mean()),
         }
 
-    def _next_state_distance(self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor) -> Tensor:
-        """The next-state term of Eq. 15 for the pairs (i, j); a target (``rap_loss`` detaches it).
+    def _next_state_distance(
+        self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor, now: tuple[Tensor, ...] = ()
+    ) -> Tensor:
+        """The next-state term of Eq. 15 for the pairs (i, j); a target, without gradient.
 
         A terminated transition (``dones``, time limits excluded) leads to the absorbing state, which
         is embedded at the origin: its distance to a next state x is ``||x||^2`` (the angle to 0 is
         undefined), 0 between two absorbing states; as a Gaussian (W2) it is the point mass at 0.
         The paper's tasks never terminate, so there this changes nothing.
+
+        :param now: with fitted units, in training: the pairs' norm and angle parts of d and the signed
+            root of their targets, to fit the units to before they measure the next states
         """
         alive = 1.0 - batch.dones.float()
         if not self.absorbing_terminals:
             alive = torch.ones_like(alive)
         if not self.learned_dynamics:  # App. D.1 ablation: the sampled next observations
-            return self._rap_next_state_distance(batch.z_next * alive, j, alive)
-        if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
-            with torch.no_grad():
-                mu_p, sigma_p = self.dynamics_head(batch.z_target, batch.actions)
-        mu_p, sigma_p = mu_p * alive, sigma_p * alive
-        if self.next_state_distance == "w2":
-            return per_dim_gaussian_w2(mu_p, sigma_p, mu_p[j], sigma_p[j])
-        return self._rap_next_state_distance(mu_p, j, alive)
-
-    def _rap_next_state_distance(self, x: Tensor, j: Tensor, alive: Tensor) -> Tensor:
-        """Def. 5.4 between next states x_i and x_j, whose absorbing rows are already at the origin."""
-        norms = x.float().pow(2).sum(-1)
+            x = batch.z_next.float() * alive
+        else:
+            if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
+                with torch.no_grad():
+                    mu_p, sigma_p = self.dynamics_head(batch.z_target, batch.actions)
+            x, sigma_p = (mu_p * alive).detach(), (sigma_p * alive).detach()
+            if self.next_state_distance == "w2":
+                return per_dim_gaussian_w2(x, sigma_p, x[j], sigma_p[j])
+        norm_next, angle_next = self._parts(x, x[j])
         both_alive = (alive * alive[j]).squeeze(-1) > 0
-        return torch.where(both_alive, self.distance(x, x[j]), norms + norms[j])
+        angle_next = torch.where(both_alive, angle_next, torch.zeros_like(angle_next))
+        if self.units is not None and now:
+            norm_now, angle_now, root_target = now
+            gamma = batch.gamma
+            self.units.update(norm_now - gamma * norm_next, angle_now - gamma * angle_next, root_target)
+        return self._combine(norm_next, angle_next)
 
     def _reward_std(self, rewards: Tensor) -> Tensor:
         """Running std of the batch rewards (exponential average of the variance; the first batch's
@@ -217,8 +252,13 @@ class RAPObjective(AuxiliaryObjective):
         if self.angle_weight == "auto":  # in the units of the rewards the target sees
             self._auto_angle_weight(r, batch.gamma)
         j = random_pairs(z.shape[0], z.device)
-        d = self.distance(z, z[j])
-        d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
+        norm_part, angle_part = self._parts(z, z[j])
+        now: tuple[Tensor, ...] = ()
+        if self.units is not None and self.training:
+            target = rap_target(r, r[j], s, s[j], self.reward_correction)
+            now = (norm_part.detach(), angle_part.detach(), target.sign() * target.abs().sqrt())
+        d_next = self._next_state_distance(batch, j, mu_p, sigma_p, now)
+        d = self._combine(norm_part, angle_part)
         loss_rap = rap_loss(
             d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber, self.form
         )
@@ -231,4 +271,6 @@ class RAPObjective(AuxiliaryObjective):
             "reward_sigma": sigma_r.detach().mean(),
             "embedding_distance": d.detach().mean(),
         }
+        if self.units is not None:
+            logs["norm_unit"], logs["angle_unit"] = self.units.units().unbind()
         return total, logs
