@@ -147,7 +147,10 @@ def run_one(job: dict) -> dict:
                     point.update(collapse_diagnostics(embeddings(model)))
                 objective = getattr(model, "objective", None)
                 if hasattr(objective, "current_angle_weight") and model._n_updates > 0:
-                    point["angle_weight"] = float(objective.current_angle_weight())  # RAP's k ("auto")
+                    # RAP's k (a number, "auto" or the fitted angle unit)
+                    point["angle_weight"] = float(objective.current_angle_weight())
+                    if getattr(objective, "units", None) is not None:
+                        point["norm_unit"] = float(objective.units.units()[0])  # RAP's fitted c
                 curve.append(point)
             return True
 

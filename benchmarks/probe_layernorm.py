@@ -7,7 +7,8 @@ agent steps, on a replay batch of 256: ``||z||^2``, the squared norm of the mean
 the share of its normalised input in the 10% of dimensions with the smallest gain, its ``||bias||^2`` and
 mean gain, and the collapse diagnostics (docs/learning.md, section 1b). For RAPSAC it also prints the two
 sides of Eq. 15 on random pairs: the mean angle theta of phi(s), of the dynamics model's predicted next
-states and ``||mu_P||^2``, the mean ``d - gamma d'`` and the mean reward term ``|r_i - r_j|``
+states and ``||mu_P||^2``, the mean ``d - gamma d'``, the mean reward term ``|r_i - r_j|``, the reward head's mean sigma and the mean
+signed root of Eq. 15's target (its reward correction as the objective has it)
 (docs/learning.md, section 1g); with fitted units (section 1l) the norm unit c, and k is the angle unit.
 
     python benchmarks/probe_layernorm.py rapsac+angle_weight=1e-05 --seed 0 --steps 2500
@@ -28,6 +29,7 @@ import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, PIXEL_KWARGS, PIXEL_TASKS, STATE_KWARGS, evaluate, make_model
 from sb3_rap.nn.collapse import collapse_diagnostics
 from sb3_rap.nn.distances import angle
+from sb3_rap.nn.losses import rap_target
 from sb3_rap.objectives.rap import RAPObjective
 
 
@@ -58,7 +60,7 @@ def layernorm_row(model, step: int) -> dict:
 
 
 def rap_terms(model, data, z) -> dict:
-    """Both sides of Eq. 15 on random pairs, without the reward correction or absorbing states (RAPSAC
+    """Both sides of Eq. 15 on random pairs, without absorbing states (RAPSAC
     only); the next states are predicted from phi_bar(s), the default preset's next-state encoder."""
     objective = model.objective
     if not isinstance(objective, RAPObjective):
@@ -69,6 +71,8 @@ def rap_terms(model, data, z) -> dict:
     d = objective.distance(z, z[j])
     d_next = objective.distance(mu_next, mu_next[j])
     rewards = data.rewards.squeeze(-1)
+    sigma = objective.reward_head(z)[1].squeeze(-1)
+    target = rap_target(rewards, rewards[j], sigma, sigma[j], objective.reward_correction)
     units = {} if objective.units is None else {"norm_unit": float(objective.units.units()[0])}
     return {
         **units,
@@ -78,6 +82,8 @@ def rap_terms(model, data, z) -> dict:
         "mu_next_norm2": float(mu_next.pow(2).sum(1).mean()),
         "d_minus_gamma_d_next": float((d - model.gamma * d_next).mean()),
         "reward_gap": float((rewards - rewards[j]).abs().mean()),
+        "reward_sigma": float(sigma.mean()),
+        "root_target": float((target.sign() * target.abs().sqrt()).mean()),
     }
 
 
