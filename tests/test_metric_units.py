@@ -82,6 +82,10 @@ def test_rap_objective_fits_its_units_to_the_batch_then_measures_both_distances_
     a, b = norm_now - 0.9 * norm_next, angle_now - 0.9 * angle_next
     c, k = nonnegative_fit(_moments(a, b, root)).tolist()
     torch.testing.assert_close(objective.units.units(), torch.tensor([c, k]), rtol=1e-5, atol=1e-6)
+    logged = torch.stack([logs["norm_unit"], logs["angle_unit"]])
+    objective(_batch())  # the next batch moves the units; the first batch's log keeps its own
+    torch.testing.assert_close(logged, torch.tensor([c, k]), rtol=1e-5, atol=1e-6)
+    objective.units.fitted.copy_(torch.tensor([c, k]))
     expected = rap_loss(
         c * norm_now + k * angle_now,
         c * norm_next + k * angle_next,

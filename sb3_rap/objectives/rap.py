@@ -272,5 +272,6 @@ class RAPObjective(AuxiliaryObjective):
             "embedding_distance": d.detach().mean(),
         }
         if self.units is not None:
-            logs["norm_unit"], logs["angle_unit"] = self.units.units().unbind()
+            units = self.units.units().clone()  # not a view of the buffer, which the next batch moves
+            logs["norm_unit"], logs["angle_unit"] = units.unbind()
         return total, logs
