@@ -23,7 +23,7 @@ from sb3_rap.callbacks import (
 )
 from sb3_rap.callbacks.checkpoint import save_checkpoint
 from sb3_rap.files import read_jsonl, write_json
-from sb3_rap.nn.distances import angle, mico_distance, rap_distance
+from sb3_rap.nn.distances import mico_distance, rap_distance_parts
 from sb3_rap.objectives.base import bound_violation_rate
 
 HORIZON = 10
@@ -138,7 +138,8 @@ def test_diagnose_uses_the_distance_each_method_learns(algo):
         if algo is RAPSAC:
             # Def. 5.4 in the units RAPSAC's default fits (docs/learning.md 1l)
             c, k = model.objective.units.units().tolist()
-            d = c * rap_distance(z, z[j], 0.0) + k * angle(z, z[j])
+            norm_part, theta = rap_distance_parts(z, z[j])
+            d = c * norm_part + k * theta
             sigma = model.objective.reward_head(z)[1].mean()
             assert logs["reward_sigma_mean"] == pytest.approx(float(sigma), rel=1e-5)
         else:  # MICo's online distance to the target encoder's embedding

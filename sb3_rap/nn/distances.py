@@ -30,11 +30,17 @@ def angle(x: Tensor, y: Tensor) -> Tensor:
     return torch.atan2(sin, cos).float()
 
 
+def rap_distance_parts(x: Tensor, y: Tensor) -> tuple[Tensor, Tensor]:
+    """Def. 5.4's two parts: the norm part ``||x||^2 + ||y||^2`` and the angle ``theta(x, y)``."""
+    x, y = x.float(), y.float()
+    return x.pow(2).sum(-1) + y.pow(2).sum(-1), angle(x, y)
+
+
 def rap_distance(x: Tensor, y: Tensor, k: float | Tensor = 1e-5) -> Tensor:
     """RAP's embedding distance, Def. 5.4 (the MICo approximation):
     ``d(x, y) = ||x||^2 + ||y||^2 + k * theta(x, y)``."""
-    x, y = x.float(), y.float()
-    return x.pow(2).sum(-1) + y.pow(2).sum(-1) + k * angle(x, y)
+    norm_part, theta = rap_distance_parts(x, y)
+    return norm_part + k * theta
 
 
 def mico_distance(x: Tensor, y: Tensor, beta: float = 0.1) -> Tensor:

@@ -7,7 +7,7 @@ import math
 import torch
 from torch import Tensor
 
-from sb3_rap.nn.distances import angle, per_dim_gaussian_w2
+from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance_parts
 from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
 from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss, rap_target
 from sb3_rap.nn.metric_units import MetricUnits
@@ -140,13 +140,7 @@ class RAPObjective(AuxiliaryObjective):
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
         """Def. 5.4, ``||x||^2 + ||y||^2 + k theta(x, y)``, each part in its current unit."""
-        return self._combine(*self._parts(x, y))
-
-    @staticmethod
-    def _parts(x: Tensor, y: Tensor) -> tuple[Tensor, Tensor]:
-        """Def. 5.4's norm part ``||x||^2 + ||y||^2`` and angle part ``theta(x, y)``."""
-        x, y = x.float(), y.float()
-        return x.pow(2).sum(-1) + y.pow(2).sum(-1), angle(x, y)
+        return self._combine(*rap_distance_parts(x, y))
 
     def _combine(self, norm_part: Tensor, angle_part: Tensor) -> Tensor:
         norm_unit = 1.0 if self.units is None else self.units.units()[0]
@@ -214,7 +208,7 @@ class RAPObjective(AuxiliaryObjective):
             x, sigma_p = (mu_p * alive).detach(), (sigma_p * alive).detach()
             if self.next_state_distance == "w2":
                 return per_dim_gaussian_w2(x, sigma_p, x[j], sigma_p[j])
-        norm_next, angle_next = self._parts(x, x[j])
+        norm_next, angle_next = rap_distance_parts(x, x[j])
         both_alive = (alive * alive[j]).squeeze(-1) > 0
         angle_next = torch.where(both_alive, angle_next, torch.zeros_like(angle_next))
         if self.units is not None and now:
@@ -252,7 +246,7 @@ class RAPObjective(AuxiliaryObjective):
         if self.angle_weight == "auto":  # in the units of the rewards the target sees
             self._auto_angle_weight(r, batch.gamma)
         j = random_pairs(z.shape[0], z.device)
-        norm_part, angle_part = self._parts(z, z[j])
+        norm_part, angle_part = rap_distance_parts(z, z[j])
         now: tuple[Tensor, ...] = ()
         if self.units is not None and self.training:
             target = rap_target(r, r[j], s, s[j], self.reward_correction)
