@@ -60,7 +60,12 @@ def make_encoder(observation: str) -> torch.nn.Module:
 
 
 def make_objective(name: str, k: float):
-    """``name``: "mico", or "rap" (Eq. 15's square), "rap-root" (RAPSAC's default form), "rap-scaled_square"."""
+    """``name``: "mico", or "rap" (Eq. 15's square), "rap-root", "rap-scaled_square" (RAPSAC's form), or
+    "rap-fitted" (that form in fitted units, RAPSAC's default; k is the angle unit before the first fit,
+    and the learned distance is measured in the units fitted at the end)."""
+    if name == "rap-fitted":
+        objective = exact_benchmark_rap_objective(FEATURES, 2, k, HIDDEN, "scaled_square", "fitted")
+        return objective, objective.distance
     if name.startswith("rap"):
         form = name.removeprefix("rap-") if "-" in name else "square"
         return exact_benchmark_rap_objective(FEATURES, 2, k, HIDDEN, form), partial(rap_distance, k=k)
@@ -99,9 +104,15 @@ def main() -> None:
     # objective, k (RAP's angle weight or MICo's beta): the paper's values, and a k that lets
     # ||x||^2 + ||y||^2 + k theta order a chain's pairs (docs/metrics.md); "rap-root" is the form of
     # RAPSAC's default (x fitted to the target's root, weight 0.1), "rap-scaled_square" the form whose
-    # minimiser over reward noise is Eq. 12's (sb3_rap.nn.losses.rap_loss)
+    # minimiser over reward noise is Eq. 12's (sb3_rap.nn.losses.rap_loss), "rap-fitted" RAPSAC's default
     variants = [("rap", 1e-5), ("rap", 10.0), ("rap-root", 1e-5), ("rap-root", 10.0)]
-    variants += [("rap-scaled_square", 1e-5), ("rap-scaled_square", 10.0), ("mico", 0.1), ("mico", 10.0)]
+    variants += [
+        ("rap-scaled_square", 1e-5),
+        ("rap-scaled_square", 10.0),
+        ("rap-fitted", 1e-5),
+        ("rap-fitted", 10.0),
+    ]
+    variants += [("mico", 0.1), ("mico", 10.0)]
     variants = [v for v in variants if not args.objectives or v[0] in args.objectives]
     rows = []
     start = time.time()

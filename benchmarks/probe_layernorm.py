@@ -28,7 +28,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, PIXEL_KWARGS, PIXEL_TASKS, STATE_KWARGS, evaluate, make_model
 from sb3_rap.nn.collapse import collapse_diagnostics
-from sb3_rap.nn.distances import angle
+from sb3_rap.nn.distances import angle, rap_distance_parts
 from sb3_rap.nn.losses import rap_target
 from sb3_rap.objectives.rap import RAPObjective
 
@@ -76,6 +76,7 @@ def rap_terms(model, data, z) -> dict:
     units = {} if objective.units is None else {"norm_unit": float(objective.units.units()[0])}
     return {
         **units,
+        **unit_fit_terms(objective, z, mu_next, j, target, model.gamma),
         "k": float(objective.current_angle_weight()),
         "theta": float(angle(z, z[j]).mean()),
         "theta_next": float(angle(mu_next, mu_next[j]).mean()),
@@ -84,6 +85,29 @@ def rap_terms(model, data, z) -> dict:
         "reward_gap": float((rewards - rewards[j]).abs().mean()),
         "reward_sigma": float(sigma.mean()),
         "root_target": float((target.sign() * target.abs().sqrt()).mean()),
+    }
+
+
+def unit_fit_terms(objective, z, mu_next, j, target, gamma: float) -> dict:
+    """How Eq. 15's residual parts fit the target's signed root y on this batch: the mean and std of
+    ``x_norm = ||z_i||^2 + ||z_j||^2 - gamma (same of the predicted next states)`` and of
+    ``x_angle = theta - gamma theta'``, their correlations with y, and the least-squares fit of y on
+    ``(x_norm, x_angle, 1)``: if the norm part's mean carries an error the rewards do not explain, the
+    fit without the constant pushes the norm unit down to absorb it (docs/learning.md section 1l)."""
+    norm_now, angle_now = rap_distance_parts(z, z[j])
+    norm_next, angle_next = rap_distance_parts(mu_next, mu_next[j])
+    a, b = norm_now - gamma * norm_next, angle_now - gamma * angle_next
+    y = target.sign() * target.abs().sqrt()
+    design = th.stack([a, b, th.ones_like(a)], 1).double()
+    c1, k1, b1 = th.linalg.lstsq(design, y.double().unsqueeze(1)).solution.squeeze(1).tolist()
+    return {
+        "x_norm_mean": float(a.mean()),
+        "x_norm_std": float(a.std()),
+        "x_angle_mean": float(b.mean()),
+        "x_angle_std": float(b.std()),
+        "corr_norm_y": float(th.corrcoef(th.stack([a, y]))[0, 1]),
+        "corr_angle_y": float(th.corrcoef(th.stack([b, y]))[0, 1]),
+        "fit_with_constant": [round(c1, 4), round(k1, 4), round(b1, 4)],
     }
 
 

@@ -9,7 +9,7 @@ import torch
 
 from sb3_rap.nn.distances import angle
 from sb3_rap.nn.losses import rap_loss
-from sb3_rap.nn.metric_units import MetricUnits, nonnegative_fit
+from sb3_rap.nn.metric_units import MetricUnits, nonnegative_fit, scale_fit
 from sb3_rap.objectives import rap as rap_module
 from sb3_rap.objectives.base import MetricBatch
 from sb3_rap.objectives.rap import RAPObjective
@@ -31,6 +31,18 @@ def test_nonnegative_fit_solves_the_two_unit_least_squares_by_hand():
     torch.testing.assert_close(nonnegative_fit(_moments(a, b, -(a + b))), torch.zeros(2))
     # collinear parts (b = a) stay finite
     assert torch.isfinite(nonnegative_fit(_moments(a, a, 4 * a))).all()
+
+
+def test_scale_fit_keeps_def_5_4_ratio_and_fits_one_unit_by_hand():
+    # a = (1, 2), b = (1, 0), k = 2: x = a + 2b = (3, 2); y = (3, 4): s = E xy / E x^2 = 17 / 13
+    a, b, y = torch.tensor([1.0, 2.0]), torch.tensor([1.0, 0.0]), torch.tensor([3.0, 4.0])
+    torch.testing.assert_close(scale_fit(_moments(a, b, y), 2.0), torch.tensor([17 / 13, 34 / 13]))
+    # y = -x: the unconstrained s = -1 is ruled out, s = 0
+    torch.testing.assert_close(scale_fit(_moments(a, b, -(a + 2 * b)), 2.0), torch.zeros(2))
+    units = MetricUnits(initial_angle_weight=2.0, fixed_ratio=True)
+    torch.testing.assert_close(units.units(), torch.tensor([1.0, 2.0]))  # Def. 5.4 before a batch
+    units.update(a, b, y)
+    torch.testing.assert_close(units.units(), torch.tensor([17 / 13, 34 / 13]))
 
 
 def test_metric_units_start_as_def_5_4_and_follow_running_moments():
@@ -145,6 +157,9 @@ def test_fitted_units_remove_the_pull_on_the_norms_that_fixed_units_have(monkeyp
 
     assert radial_pull("fixed") > 1.0
     assert abs(radial_pull("fitted")) < 1e-4
+    # one unit for Def. 5.4 (ratio k kept): its fit zeroes the pull along (c, k) together, not along c
+    # alone, so some pull is left, far below the fixed unit's
+    assert abs(radial_pull("scaled")) < 1e-3 * radial_pull("fixed")
 
 
 def test_fitted_units_need_the_rap_next_state_distance_and_a_numeric_first_angle_unit():
@@ -152,5 +167,7 @@ def test_fitted_units_need_the_rap_next_state_distance_and_a_numeric_first_angle
         RAPObjective(3, 2, metric_units="fitted", next_state_distance="w2")
     with pytest.raises(ValueError, match="a number for angle_weight"):
         RAPObjective(3, 2, metric_units="fitted", angle_weight="auto")
+    with pytest.raises(ValueError, match="metric_units='scaled'"):
+        RAPObjective(3, 2, metric_units="scaled", next_state_distance="w2")
     with pytest.raises(ValueError, match="metric_units must be one of"):
         RAPObjective(3, 2, metric_units="learned")

@@ -97,3 +97,6 @@ def test_the_exact_benchmark_keeps_the_paper_plain_dynamics_head():
     assert (objective.form, objective.rap_coef) == ("square", 0.5)
     root = exact_benchmark_rap_objective(8, 2, angle_weight=10.0, hidden=16, form="root")
     assert (root.form, root.rap_coef, root.dynamics_head.residual) == ("root", 0.1, False)
+    assert root.units is None  # Def. 5.4's fixed units unless asked
+    fitted = exact_benchmark_rap_objective(8, 2, 10.0, 16, form="scaled_square", metric_units="fitted")
+    assert fitted.units is not None and fitted.units.units().tolist() == [1.0, 10.0]  # (1, k0) before a fit

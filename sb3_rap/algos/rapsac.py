@@ -135,6 +135,8 @@ class RAPSAC(MetricSAC):
         nothing there); False ignores terminations
     :param reward_scale: "std" measures the RAP target's rewards in units of their running std
         (ours, a probe: docs/learning.md section 4); "none" as the paper
+    :param metric_units: the units of Def. 5.4's norm and angle parts (preset): "fitted" (both fitted to
+        Eq. 15's targets, the default), "scaled" (one fitted unit, k's ratio kept) or "fixed" (the paper's)
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -225,7 +227,7 @@ class RAPSAC(MetricSAC):
         is rebuilt with ``metric_units="fixed"``, the units it was trained in."""
         super()._match_saved(params)
         saved = params.get("objective", {})
-        if self.metric_units == "fitted" and not any(k.startswith("units.") for k in saved):
+        if self.metric_units != "fixed" and not any(k.startswith("units.") for k in saved):
             self.metric_units = "fixed"
             self._setup_model()
 

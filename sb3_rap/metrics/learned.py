@@ -147,12 +147,18 @@ def train_rap_encoder(
 
 
 def exact_benchmark_rap_objective(
-    features_dim: int, n_actions: int, angle_weight: float, hidden: int, form: str = "square"
+    features_dim: int,
+    n_actions: int,
+    angle_weight: float,
+    hidden: int,
+    form: str = "square",
+    metric_units: str = "fixed",
 ) -> RAPObjective:
     """The RAP objective of the learned-against-exact comparison, with the paper's plain dynamics head,
     with which docs/learning.md section 5 was measured: Eq. 15's square (``form="square"``, weight 0.5),
     or a form with a gradient linear in the distances (``"root"``, or ``"scaled_square"``, the form of
-    ``RAPSAC``'s default) at the default's weight 0.1."""
+    ``RAPSAC``'s default) at the default's weight 0.1; ``metric_units="fitted"`` measures Def. 5.4's
+    parts in fitted units (``angle_weight`` the angle unit before the first fit), as ``RAPSAC``'s default."""
     rap_coef = 0.5 if form == "square" else 0.1
     return RAPObjective(
         features_dim,
@@ -162,6 +168,7 @@ def exact_benchmark_rap_objective(
         form=form,
         hidden=hidden,
         residual_dynamics=False,
+        metric_units=metric_units,
     )
 
 

@@ -47,21 +47,37 @@ def nonnegative_fit(moments: Tensor) -> Tensor:
     return candidates[error.argmin()].float()
 
 
+def scale_fit(moments: Tensor, angle_weight: float) -> Tensor:
+    """``(s, s k)`` with ``s = argmin_{s >= 0} E (s (a + k b) - y)^2``: Def. 5.4 with its k, in one fitted
+    unit, from the same moments as :func:`nonnegative_fit`.
+    :return: (c, k) = (s, s k)"""
+    aa, ab, bb, ay, by = moments.double().unbind()
+    xx = aa + 2 * angle_weight * ab + angle_weight**2 * bb
+    scale = ((ay + angle_weight * by) / (xx + 1e-30)).clamp_min(0)
+    return torch.stack([scale, scale * angle_weight]).float()
+
+
 class MetricUnits(nn.Module):
     """The running fit of ``(c, k)``: ``update`` with each training batch's residual parts, ``units``
     to read them. Until a batch has been seen the units are ``(1, k0)``, Def. 5.4 as given.
 
     :param initial_angle_weight: k0, the angle unit before the first fit
     :param momentum: weight of the past in the running moments
+    :param fixed_ratio: fit one unit ``s`` for the whole of Def. 5.4, ``(c, k) = (s, s k0)``
+        (:func:`scale_fit`), instead of the two units apart
     """
 
     moments: Tensor
     fitted: Tensor
     seen: Tensor
 
-    def __init__(self, initial_angle_weight: float, momentum: float = 0.99) -> None:
+    def __init__(
+        self, initial_angle_weight: float, momentum: float = 0.99, fixed_ratio: bool = False
+    ) -> None:
         super().__init__()
         self.momentum = momentum
+        self.initial_angle_weight = float(initial_angle_weight)
+        self.fixed_ratio = fixed_ratio
         self.register_buffer("moments", torch.zeros(5))
         self.register_buffer("fitted", torch.tensor([1.0, float(initial_angle_weight)]))
         self.register_buffer("seen", torch.tensor(False))
@@ -78,7 +94,10 @@ class MetricUnits(nn.Module):
             averaged = self.momentum * self.moments.double() + (1 - self.momentum) * batch
             self.moments.copy_(torch.where(self.seen, averaged, batch).float())
             self.seen.fill_(True)
-            self.fitted.copy_(nonnegative_fit(self.moments))
+            if self.fixed_ratio:
+                self.fitted.copy_(scale_fit(self.moments, self.initial_angle_weight))
+            else:
+                self.fitted.copy_(nonnegative_fit(self.moments))
 
     def units(self) -> Tensor:
         """(c, k), the norm and angle units."""

@@ -16,7 +16,7 @@ from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricB
 NEXT_STATE_DISTANCES = ("rap", "w2")
 NEXT_STATE_ENCODERS = ("online", "target")
 REWARD_SCALES = ("none", "std")
-METRIC_UNITS = ("fixed", "fitted")
+METRIC_UNITS = ("fixed", "fitted", "scaled")
 
 
 class RAPObjective(AuxiliaryObjective):
@@ -60,7 +60,8 @@ class RAPObjective(AuxiliaryObjective):
         "none" uses them as they are
     :param metric_units: "fixed": Def. 5.4 with unit norms and ``k = angle_weight``; "fitted": the norm
         and angle parts in units fitted to the targets (:class:`MetricUnits`, ``angle_weight`` the angle
-        unit before the first batch); needs ``next_state_distance="rap"``
+        unit before the first batch); "scaled": Def. 5.4 with ``k = angle_weight`` in one fitted unit;
+        both need ``next_state_distance="rap"``
     """
 
     learns_distance = True
@@ -126,13 +127,17 @@ class RAPObjective(AuxiliaryObjective):
         self.needs_target_embedding = learned_dynamics and next_state_encoder == "target"
         if metric_units not in METRIC_UNITS:
             raise ValueError(f"metric_units must be one of {METRIC_UNITS}, got {metric_units!r}")
-        if metric_units == "fitted" and (next_state_distance != "rap" or angle_weight == "auto"):
+        if metric_units != "fixed" and (next_state_distance != "rap" or angle_weight == "auto"):
             raise ValueError(
-                "metric_units='fitted' fits the units of Def. 5.4's norm and angle parts: it needs "
+                f"metric_units={metric_units!r} fits the units of Def. 5.4's norm and angle parts: it needs "
                 f"next_state_distance='rap' (got {next_state_distance!r}) and a number for angle_weight, the "
                 f"angle unit before the first fit (got {angle_weight!r})"
             )
-        self.units = MetricUnits(float(angle_weight)) if metric_units == "fitted" else None
+        self.units = (
+            None
+            if metric_units == "fixed"
+            else MetricUnits(float(angle_weight), fixed_ratio=metric_units == "scaled")
+        )
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
         self.dynamics_head = DynamicsHead(
             features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics
