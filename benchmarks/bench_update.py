@@ -51,6 +51,7 @@ def variants(env: ImageSpaces, buffer: int, device: str) -> dict:
         "PixelSAC fp32": lambda: PixelSAC("CnnPolicy", env, **common),
         "RAPSAC separate fp32": lambda: RAPSAC("CnnPolicy", env, **separate),
         "RAPSAC fp32": lambda: RAPSAC("CnnPolicy", env, **common),
+        "RAPSAC fixed units fp32": lambda: RAPSAC("CnnPolicy", env, metric_units="fixed", **common),
         "PixelSAC bf16": lambda: PixelSAC("CnnPolicy", env, mixed_precision=True, **common),
         "RAPSAC separate bf16": lambda: RAPSAC("CnnPolicy", env, mixed_precision=True, **separate),
         "RAPSAC bf16": lambda: RAPSAC("CnnPolicy", env, mixed_precision=True, **common),
