@@ -9,7 +9,8 @@ mean gain, and the collapse diagnostics (docs/learning.md, section 1b). For RAPS
 sides of Eq. 15 on random pairs: the mean angle theta of phi(s), of the dynamics model's predicted next
 states and ``||mu_P||^2``, the mean ``d - gamma d'``, the mean reward term ``|r_i - r_j|``, the reward head's mean sigma and the mean
 signed root of Eq. 15's target (its reward correction as the objective has it)
-(docs/learning.md, section 1g); with fitted units (section 1l) the norm unit c, and k is the angle unit.
+(docs/learning.md, section 1g); with fitted units (section 1l) the norm unit c, and k is the angle unit;
+and the two parts of Eq. 15's residual with their fit to the target (``unit_fit_terms``, section 1m).
 
     python benchmarks/probe_layernorm.py rapsac+angle_weight=1e-05 --seed 0 --steps 2500
     python benchmarks/probe_layernorm.py rapsac+metric_units=fixed --task InvertedDoublePendulum-v5 \
@@ -76,7 +77,7 @@ def rap_terms(model, data, z) -> dict:
     units = {} if objective.units is None else {"norm_unit": float(objective.units.units()[0])}
     return {
         **units,
-        **unit_fit_terms(objective, z, mu_next, j, target, model.gamma),
+        **unit_fit_terms(z, mu_next, j, target, model.gamma),
         "k": float(objective.current_angle_weight()),
         "theta": float(angle(z, z[j]).mean()),
         "theta_next": float(angle(mu_next, mu_next[j]).mean()),
@@ -88,7 +89,7 @@ def rap_terms(model, data, z) -> dict:
     }
 
 
-def unit_fit_terms(objective, z, mu_next, j, target, gamma: float) -> dict:
+def unit_fit_terms(z, mu_next, j, target, gamma: float) -> dict:
     """How Eq. 15's residual parts fit the target's signed root y on this batch: the mean and std of
     ``x_norm = ||z_i||^2 + ||z_j||^2 - gamma (same of the predicted next states)`` and of
     ``x_angle = theta - gamma theta'``, their correlations with y, and the least-squares fit of y on
