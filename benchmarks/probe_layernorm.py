@@ -30,7 +30,7 @@ import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, PIXEL_KWARGS, PIXEL_TASKS, STATE_KWARGS, evaluate, make_model
 from sb3_rap.nn.collapse import collapse_diagnostics
 from sb3_rap.nn.distances import angle, rap_distance_parts
-from sb3_rap.nn.losses import rap_target
+from sb3_rap.nn.losses import rap_target, signed_root
 from sb3_rap.objectives.rap import RAPObjective
 
 
@@ -85,7 +85,7 @@ def rap_terms(model, data, z) -> dict:
         "d_minus_gamma_d_next": float((d - model.gamma * d_next).mean()),
         "reward_gap": float((rewards - rewards[j]).abs().mean()),
         "reward_sigma": float(sigma.mean()),
-        "root_target": float((target.sign() * target.abs().sqrt()).mean()),
+        "root_target": float(signed_root(target).mean()),
     }
 
 
@@ -98,7 +98,7 @@ def unit_fit_terms(z, mu_next, j, target, gamma: float) -> dict:
     norm_now, angle_now = rap_distance_parts(z, z[j])
     norm_next, angle_next = rap_distance_parts(mu_next, mu_next[j])
     a, b = norm_now - gamma * norm_next, angle_now - gamma * angle_next
-    y = target.sign() * target.abs().sqrt()
+    y = signed_root(target)
     design = th.stack([a, b, th.ones_like(a)], 1).double()
     c1, k1, b1 = th.linalg.lstsq(design, y.double().unsqueeze(1)).solution.squeeze(1).tolist()
     return {

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance
-from sb3_rap.nn.losses import gaussian_nll, rap_loss
+from sb3_rap.nn.losses import gaussian_nll, rap_loss, signed_root
 from sb3_rap.objectives import rap as rap_module
 from sb3_rap.objectives.base import MetricBatch
 from sb3_rap.objectives.rap import RAPObjective
@@ -25,6 +25,11 @@ def test_gaussian_nll_minimum_is_at_the_true_std():
     sigmas = torch.tensor([0.1, 0.2, 0.3, 0.4, 0.6])
     nll = torch.stack([gaussian_nll(x, torch.zeros_like(x), torch.full_like(x, s)) for s in sigmas])
     assert sigmas[nll.argmin()].item() == pytest.approx(0.3)
+
+
+def test_signed_root_hand_values():
+    # sqrt(9) = 3, -sqrt(4) = -2, 0 stays 0
+    assert signed_root(torch.tensor([9.0, -4.0, 0.0])).tolist() == [3.0, -2.0, 0.0]
 
 
 def test_rap_loss_hand_values():

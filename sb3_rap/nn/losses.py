@@ -30,6 +30,12 @@ def rap_target(
     return target
 
 
+def signed_root(target: Tensor) -> Tensor:
+    """``sign(t) sqrt(|t|)``: a target of Eq. 15 on the scale of ``x = d - gamma d'`` (Eq. 12's
+    ``|E r_i - E r_j|`` where the target is >= 0), kept negative where the reward correction made it so."""
+    return target.sign() * target.abs().sqrt()
+
+
 def rap_loss(
     d: Tensor,
     d_next: Tensor,

@@ -9,7 +9,7 @@ from torch import Tensor
 
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance_parts
 from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
-from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss, rap_target
+from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss, rap_target, signed_root
 from sb3_rap.nn.metric_units import MetricUnits
 from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
@@ -255,7 +255,7 @@ class RAPObjective(AuxiliaryObjective):
         now: tuple[Tensor, ...] = ()
         if self.units is not None and self.training:
             target = rap_target(r, r[j], s, s[j], self.reward_correction)
-            now = (norm_part.detach(), angle_part.detach(), target.sign() * target.abs().sqrt())
+            now = (norm_part.detach(), angle_part.detach(), signed_root(target))
         d_next = self._next_state_distance(batch, j, mu_p, sigma_p, now)
         d = self._combine(norm_part, angle_part)
         loss_rap = rap_loss(
