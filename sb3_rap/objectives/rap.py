@@ -188,39 +188,41 @@ class RAPObjective(AuxiliaryObjective):
             "dynamics_mse": float((mu_next - batch.z_next).pow(2).mean()),
         }
 
-    def _next_state_distance(
-        self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor, now: tuple[Tensor, ...] = ()
-    ) -> Tensor:
+    def _next_state_distance(self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor) -> Tensor:
         """The next-state term of Eq. 15 for the pairs (i, j); a target, without gradient.
 
         A terminated transition (``dones``, time limits excluded) leads to the absorbing state, which
         is embedded at the origin: its distance to a next state x is ``||x||^2`` (the angle to 0 is
         undefined), 0 between two absorbing states; as a Gaussian (W2) it is the point mass at 0.
         The paper's tasks never terminate, so there this changes nothing.
-
-        :param now: with fitted units, in training: the pairs' norm and angle parts of d and the signed
-            root of their targets, to fit the units to before they measure the next states
         """
+        x, sigma, alive = self._next_states(batch, mu_p, sigma_p)
+        if self.learned_dynamics and self.next_state_distance == "w2":
+            return per_dim_gaussian_w2(x, sigma, x[j], sigma[j])
+        return self._combine(*self._next_state_parts(x, alive, j))
+
+    def _next_states(
+        self, batch: MetricBatch, mu_p: Tensor, sigma_p: Tensor
+    ) -> tuple[Tensor, Tensor, Tensor]:
+        """The next states of the RAP target, detached: ``(mean, std, alive)``, a terminated transition's
+        at the origin (see ``_next_state_distance``)."""
         alive = 1.0 - batch.dones.float()
         if not self.absorbing_terminals:
             alive = torch.ones_like(alive)
         if not self.learned_dynamics:  # App. D.1 ablation: the sampled next observations
-            x = batch.z_next.float() * alive
-        else:
-            if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
-                with torch.no_grad():
-                    mu_p, sigma_p = self.dynamics_head(batch.z_target, batch.actions)
-            x, sigma_p = (mu_p * alive).detach(), (sigma_p * alive).detach()
-            if self.next_state_distance == "w2":
-                return per_dim_gaussian_w2(x, sigma_p, x[j], sigma_p[j])
+            return batch.z_next.float() * alive, torch.zeros_like(batch.z_next.float()), alive
+        if self.next_state_encoder == "target":  # the dynamics model's prediction from phi_bar(s)
+            with torch.no_grad():
+                mu_p, sigma_p = self.dynamics_head(batch.z_target, batch.actions)
+        return (mu_p * alive).detach(), (sigma_p * alive).detach(), alive
+
+    @staticmethod
+    def _next_state_parts(x: Tensor, alive: Tensor, j: Tensor) -> tuple[Tensor, Tensor]:
+        """Def. 5.4's norm and angle parts between the next states of the pairs (i, j); no angle where
+        one of them is the absorbing state."""
         norm_next, angle_next = rap_distance_parts(x, x[j])
         both_alive = (alive * alive[j]).squeeze(-1) > 0
-        angle_next = torch.where(both_alive, angle_next, torch.zeros_like(angle_next))
-        if self.units is not None and now:
-            norm_now, angle_now, root_target = now
-            gamma = batch.gamma
-            self.units.update(norm_now - gamma * norm_next, angle_now - gamma * angle_next, root_target)
-        return self._combine(norm_next, angle_next)
+        return norm_next, torch.where(both_alive, angle_next, torch.zeros_like(angle_next))
 
     def _reward_std(self, rewards: Tensor) -> Tensor:
         """Running std of the batch rewards (exponential average of the variance; the first batch's
@@ -252,11 +254,18 @@ class RAPObjective(AuxiliaryObjective):
             self._auto_angle_weight(r, batch.gamma)
         j = random_pairs(z.shape[0], z.device)
         norm_part, angle_part = rap_distance_parts(z, z[j])
-        now: tuple[Tensor, ...] = ()
-        if self.units is not None and self.training:
+        if self.units is not None and self.training:  # fit the units, then measure both sides in them
+            x, _, alive = self._next_states(batch, mu_p, sigma_p)
+            norm_next, angle_next = self._next_state_parts(x, alive, j)
             target = rap_target(r, r[j], s, s[j], self.reward_correction)
-            now = (norm_part.detach(), angle_part.detach(), signed_root(target))
-        d_next = self._next_state_distance(batch, j, mu_p, sigma_p, now)
+            self.units.update(
+                norm_part.detach() - batch.gamma * norm_next,
+                angle_part.detach() - batch.gamma * angle_next,
+                signed_root(target),
+            )
+            d_next = self._combine(norm_next, angle_next)
+        else:
+            d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
         d = self._combine(norm_part, angle_part)
         loss_rap = rap_loss(
             d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber, self.form
