@@ -373,9 +373,9 @@ class MetricSAC(SAC):
     def _losses(
         self, data: Any, ent_coef: th.Tensor, logs: dict[str, list[th.Tensor]]
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor | None]:
-        """The losses of one batch: one encoder pass with gradient (M augmented copies of s), one target
-        pass without (K copies of s', and s when the objective needs phi_bar(s)). The TD target's next
-        action reads the target pass (phi_bar's trunk through the actor's head, or phi_bar(s')).
+        """The losses of one batch: one encoder pass with gradient (M augmented copies of s), target
+        passes without (K copies of s', and s when the objective needs phi_bar(s)). The TD target's next
+        action reads the target pass of s' (phi_bar's trunk through the actor's head, or phi_bar(s')).
 
         :return: the trunk's output and phi(s) of the first copy, the critic loss and the objective's
             loss (None without an objective)"""
@@ -385,12 +385,14 @@ class MetricSAC(SAC):
         trunk_all, z_all = self.policy.trunk_and_embed(self._augmented(data.observations))
         with th.no_grad():
             next_obs = self._augmented(data.next_observations)
-            target_input = th.cat([next_obs, data.observations]) if needs_z_target else next_obs
-            trunk_target_all, z_target_all = self.policy.trunk_and_embed(target_input, target=True)
-            n_next = next_obs.shape[0]
-            z_next_all = z_target_all[:n_next]
+            # s' and s in a pass each: on a CPU one pass over both is slower than two, its activations
+            # outgrow the cache (docs/benchmarks.md, issue 11)
+            trunk_target, z_next_all = self.policy.trunk_and_embed(next_obs, target=True)
+            z_target = (
+                self.policy.trunk_and_embed(data.observations, target=True)[1] if needs_z_target else None
+            )
             # TD target, averaged over the K next-observation augmentations (DrQ; K = 1 otherwise)
-            next_features = self.policy.actor_features(trunk_target_all[:n_next], z_next_all)
+            next_features = self.policy.actor_features(trunk_target, z_next_all)
             next_actions, next_log_prob = self.actor.action_log_prob_from_features(next_features)
             next_q = (
                 self.policy.min_q(self.critic_target, z_next_all, next_actions) - ent_coef * next_log_prob
@@ -412,7 +414,7 @@ class MetricSAC(SAC):
         batch = MetricBatch(
             z=z,
             z_next=z_next_all[:batch_size],
-            z_target=z_target_all[n_next:] if needs_z_target else None,
+            z_target=z_target,
             actions=data.actions,
             rewards=data.rewards,
             dones=data.dones,
