@@ -1,0 +1,91 @@
+"""Probe: where a trained pixel Pendulum policy loses its return, and whether the footage is the cause.
+
+Loads models a ``bench_learning.py pixels`` grid saved (``seed<k>.zip``) and plays bench_learning's 10
+evaluation episodes (seeds 10000-10009, deterministic actions) over three backgrounds: the held-out
+footage (what the benchmark scores), the training footage, and none (the plain sky). For each it prints
+the mean return and splits it into the swing-up (the agent steps until the pole first stays within
+0.3 rad of upright for 10 steps) and the balance after it: the cost there per step, the mean |theta| and
+|u|, and how many episodes never settle (docs/learning.md section 1n).
+
+    python benchmarks/probe_final_policy.py results/probe_end/*/runs/PixelPendulum-natural-v0/*/seed4.zip
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import sb3_rap.envs  # noqa: F401  (registers the ids)
+from bench_learning import PIXEL_ENV, method_spec
+from sb3_rap.experiments.methods import method_class
+
+TASK = "PixelPendulum-natural-v0"
+BACKGROUNDS = {  # name: (env id, split)
+    "held-out footage": (TASK, "eval"),
+    "training footage": (TASK, "train"),
+    "none": ("PixelPendulum-none-v0", "eval"),
+}
+UPRIGHT, SETTLE = 0.3, 10
+
+
+def episode(model, env, seed: int) -> dict:
+    """One deterministic episode: its return, the settling step and the balance after it."""
+    obs, _ = env.reset(seed=seed)
+    thetas, rewards, actions, done = [], [], [], False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        theta = float(env.unwrapped._pendulum.state[0])
+        thetas.append(abs((theta + np.pi) % (2 * np.pi) - np.pi))
+        rewards.append(float(reward))
+        actions.append(float(np.abs(action).mean()))
+        done = terminated or truncated
+    up = np.array(thetas) < UPRIGHT
+    settled = next((t for t in range(len(up) - SETTLE + 1) if up[t : t + SETTLE].all()), len(up))
+    after = slice(settled, None)
+    return {
+        "return": sum(rewards),
+        "settle": settled,
+        "swing_cost": sum(rewards[:settled]),
+        "balance_cost": float(np.mean(rewards[after])) if settled < len(up) else np.nan,
+        "theta": float(np.mean(np.array(thetas)[after])) if settled < len(up) else np.nan,
+        "u": float(np.mean(np.array(actions)[after])) if settled < len(up) else np.nan,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
+    )
+    parser.add_argument("--episodes", type=int, default=10)
+    args = parser.parse_args()
+    print(
+        "| model | background | return | settling step (median) | swing-up return | balance reward per step "
+        "| balance mean abs(theta) | balance mean abs(u) | never settled |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for path in args.models:
+        label = path.parent.name
+        model = method_class(method_spec(label)[0]).load(path, device="cpu")
+        for name, (env_id, split) in BACKGROUNDS.items():
+            env = gym.make(env_id, split=split, **PIXEL_ENV[TASK])
+            rows = [episode(model, env, 10_000 + k) for k in range(args.episodes)]
+            col = {key: np.array([r[key] for r in rows], float) for key in rows[0]}
+            balanced = ~np.isnan(col["balance_cost"])
+            mean_balanced = {key: col[key][balanced].mean() if balanced.any() else np.nan for key in col}
+            print(
+                f"| {label} seed {path.stem.removeprefix('seed')} | {name} | {col['return'].mean():.1f} "
+                f"| {np.median(col['settle']):.0f} | {col['swing_cost'].mean():.1f} "
+                f"| {mean_balanced['balance_cost']:.3f} | {mean_balanced['theta']:.3f} "
+                f"| {mean_balanced['u']:.3f} | {int((~balanced).sum())} |"
+            )
+
+
+if __name__ == "__main__":
+    main()
