@@ -360,3 +360,44 @@ def test_reward_scale_std_divides_the_rap_target_rewards_by_their_running_std(mo
     assert scaled.reward_var.item() == pytest.approx(0.99 * var.item() + 0.01 * 9.0 * var.item(), rel=1e-5)
     with pytest.raises(ValueError, match="reward_scale"):
         RAPObjective(3, 2, reward_scale="max")
+
+
+@pytest.mark.parametrize("heads_train_encoder", [True, False])
+def test_heads_reach_the_encoder_only_when_heads_train_encoder(heads_train_encoder):
+    # with rap_coef=0 the objective is the two NLLs: their gradient reaches z only when the heads train the
+    # encoder (the released code); Algorithm 1's steps 6-7 train the heads alone. The heads learn either way.
+    torch.manual_seed(0)
+    objective = RAPObjective(4, 2, rap_coef=0.0, heads_train_encoder=heads_train_encoder)
+    z = torch.randn(8, 4, requires_grad=True)
+    batch = MetricBatch(
+        z=z,
+        z_next=torch.randn(8, 4),
+        z_target=torch.randn(8, 4),
+        actions=torch.randn(8, 2),
+        rewards=torch.randn(8, 1),
+        dones=torch.zeros(8, 1),
+        gamma=0.99,
+    )
+    loss, _ = objective(batch)
+    loss.backward()
+    assert (z.grad is not None and z.grad.abs().sum() > 0) == heads_train_encoder
+    for head in (objective.reward_head, objective.dynamics_head):
+        assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in head.parameters() if p.dim() > 1)
+
+
+def test_without_the_heads_on_the_encoder_the_rap_loss_still_reaches_it():
+    torch.manual_seed(0)
+    objective = RAPObjective(4, 2, heads_train_encoder=False, angle_weight=10.0)
+    z = torch.randn(8, 4, requires_grad=True)
+    batch = MetricBatch(
+        z=z,
+        z_next=torch.randn(8, 4),
+        z_target=torch.randn(8, 4),
+        actions=torch.randn(8, 2),
+        rewards=torch.randn(8, 1),
+        dones=torch.zeros(8, 1),
+        gamma=0.99,
+    )
+    loss, _ = objective(batch)
+    loss.backward()
+    assert z.grad is not None and z.grad.abs().sum() > 0

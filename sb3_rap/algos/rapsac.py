@@ -137,6 +137,8 @@ class RAPSAC(MetricSAC):
         (ours, a probe: docs/learning.md section 4); "none" as the paper
     :param metric_units: the units of Def. 5.4's norm and angle parts (preset): "fitted" (both fitted to
         Eq. 15's targets, the default), "scaled" (one fitted unit, k's ratio kept) or "fixed" (the paper's)
+    :param heads_train_encoder: the reward and dynamics NLLs also train the encoder (the released code);
+        False keeps them to the heads (Algorithm 1's steps 6-7)
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -168,6 +170,7 @@ class RAPSAC(MetricSAC):
         absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
         reward_scale: str = RAP_DEFAULTS["reward_scale"],
         metric_units: str | None = None,
+        heads_train_encoder: bool = RAP_DEFAULTS["heads_train_encoder"],
         head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: str | None = None,
         max_grad_norm: float | None = None,
@@ -212,6 +215,7 @@ class RAPSAC(MetricSAC):
         self.absorbing_terminals = absorbing_terminals
         self.reward_scale = reward_scale
         self.metric_units = resolved["metric_units"]
+        self.heads_train_encoder = heads_train_encoder
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -252,4 +256,5 @@ class RAPSAC(MetricSAC):
             absorbing_terminals=self.absorbing_terminals,
             reward_scale=self.reward_scale,
             metric_units=self.metric_units,
+            heads_train_encoder=self.heads_train_encoder,
         )

@@ -62,6 +62,9 @@ class RAPObjective(AuxiliaryObjective):
         and angle parts in units fitted to the targets (:class:`MetricUnits`, ``angle_weight`` the angle
         unit before the first batch); "scaled": Def. 5.4 with ``k = angle_weight`` in one fitted unit;
         both need ``next_state_distance="rap"``
+    :param heads_train_encoder: the reward and dynamics NLLs reach the encoder through z (the released
+        code, with its weights); False keeps them to the heads, as Algorithm 1's steps 6-7 (the paper),
+        so that only L_Q and L_RAP train the encoder
     """
 
     learns_distance = True
@@ -90,6 +93,7 @@ class RAPObjective(AuxiliaryObjective):
         absorbing_terminals: bool = True,
         reward_scale: str = "none",
         metric_units: str = "fixed",
+        heads_train_encoder: bool = True,
     ) -> None:
         super().__init__()
         if reward_scale not in REWARD_SCALES:
@@ -123,6 +127,7 @@ class RAPObjective(AuxiliaryObjective):
             )
         self.next_state_encoder = next_state_encoder
         self.absorbing_terminals = absorbing_terminals
+        self.heads_train_encoder = heads_train_encoder
         # phi_bar(s) feeds the dynamics model's prediction only when the next states are learned
         self.needs_target_embedding = learned_dynamics and next_state_encoder == "target"
         if metric_units not in METRIC_UNITS:
@@ -241,8 +246,9 @@ class RAPObjective(AuxiliaryObjective):
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
-        mu_r, sigma_r = self.reward_head(z)
-        mu_p, sigma_p = self.dynamics_head(z, batch.actions)
+        z_heads = z if self.heads_train_encoder else z.detach()  # Algorithm 1 steps 6-7: the heads only
+        mu_r, sigma_r = self.reward_head(z_heads)
+        mu_p, sigma_p = self.dynamics_head(z_heads, batch.actions)
         reward_loss = gaussian_nll(batch.rewards, mu_r, sigma_r)
         dynamics_loss = gaussian_nll(batch.z_next, mu_p, sigma_p)
 
