@@ -362,6 +362,20 @@ def test_reward_scale_std_divides_the_rap_target_rewards_by_their_running_std(mo
         RAPObjective(3, 2, reward_scale="max")
 
 
+def _random_batch(z):
+    """Random transitions around the embeddings ``z``, 2-d actions, none terminated."""
+    n, dim = z.shape
+    return MetricBatch(
+        z=z,
+        z_next=torch.randn(n, dim),
+        z_target=torch.randn(n, dim),
+        actions=torch.randn(n, 2),
+        rewards=torch.randn(n, 1),
+        dones=torch.zeros(n, 1),
+        gamma=0.99,
+    )
+
+
 @pytest.mark.parametrize("heads_train_encoder", [True, False])
 def test_heads_reach_the_encoder_only_when_heads_train_encoder(heads_train_encoder):
     # with rap_coef=0 the objective is the two NLLs: their gradient reaches z only when the heads train the
@@ -369,16 +383,7 @@ def test_heads_reach_the_encoder_only_when_heads_train_encoder(heads_train_encod
     torch.manual_seed(0)
     objective = RAPObjective(4, 2, rap_coef=0.0, heads_train_encoder=heads_train_encoder)
     z = torch.randn(8, 4, requires_grad=True)
-    batch = MetricBatch(
-        z=z,
-        z_next=torch.randn(8, 4),
-        z_target=torch.randn(8, 4),
-        actions=torch.randn(8, 2),
-        rewards=torch.randn(8, 1),
-        dones=torch.zeros(8, 1),
-        gamma=0.99,
-    )
-    loss, _ = objective(batch)
+    loss, _ = objective(_random_batch(z))
     loss.backward()
     assert (z.grad is not None and z.grad.abs().sum() > 0) == heads_train_encoder
     for head in (objective.reward_head, objective.dynamics_head):
@@ -389,15 +394,6 @@ def test_without_the_heads_on_the_encoder_the_rap_loss_still_reaches_it():
     torch.manual_seed(0)
     objective = RAPObjective(4, 2, heads_train_encoder=False, angle_weight=10.0)
     z = torch.randn(8, 4, requires_grad=True)
-    batch = MetricBatch(
-        z=z,
-        z_next=torch.randn(8, 4),
-        z_target=torch.randn(8, 4),
-        actions=torch.randn(8, 2),
-        rewards=torch.randn(8, 1),
-        dones=torch.zeros(8, 1),
-        gamma=0.99,
-    )
-    loss, _ = objective(batch)
+    loss, _ = objective(_random_batch(z))
     loss.backward()
     assert z.grad is not None and z.grad.abs().sum() > 0
