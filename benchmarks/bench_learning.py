@@ -45,6 +45,7 @@ PIXEL_TASKS = ("PixelPendulum-natural-v0",)
 PIXEL_METHODS = ("pixelsac", "rapsac", "micosac", "dbcsac", "drqsac", "rapsac+metric_units=fixed")
 PIXEL_ENV = {
     "PixelPendulum-natural-v0": dict(image_size=48),
+    "PixelPendulum-natural-distractor-v0": dict(image_size=48),
     "DMC-cartpole-swingup-natural-v0": dict(image_size=64, fast_render=True),
 }
 PIXEL_KWARGS = dict(

@@ -2,7 +2,7 @@
 
 One row per env / mode / split, one column per episode (the newest frame after a few random steps).
 
-    python examples/show_envs.py results/envs_grid.png [--episodes 4] [--fast-render]
+    python examples/show_envs.py results/envs_grid.png [--episodes 4] [--fast-render] [--only PixelPendulum]
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from sb3_rap.envs.carla import CarlaUnavailableError
 from sb3_rap.envs.dmc import PAPER_TASKS
-from sb3_rap.envs.registration import ROBOSUITE_TASKS, dmc_id, robosuite_id
+from sb3_rap.envs.registration import ROBOSUITE_TASKS, dmc_id, pendulum_id, robosuite_id
 
 TILE = 112  # tile height in pixels
 LABEL_WIDTH = 300
@@ -39,6 +39,10 @@ def rows_to_show(fast_render: bool):
         yield f"{task}", robosuite_id(task, False), {}
         for split in ("train", "eval"):
             yield f"{task} distracted {split}", robosuite_id(task, True), {"split": split}
+    for distractor in (False, True):
+        for split in ("train", "eval"):
+            name = "pendulum distractor" if distractor else "pendulum"
+            yield f"{name} natural {split}", pendulum_id("natural", distractor), {"split": split}
     yield "highway", "Highway-pixels-v0", {}
     for split in ("train", "eval"):
         yield f"CARLA Town04 {split}", "CARLA-Town04-v0", {"split": split}
@@ -81,9 +85,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=4, help="columns: one episode each")
     parser.add_argument("--steps", type=int, default=5, help="random steps before the frame is taken")
     parser.add_argument("--fast-render", action="store_true", help="DMC without shadows (faster)")
+    parser.add_argument("--only", default="", help="the rows whose env id contains this text")
     args = parser.parse_args()
     rows = []
     for label, env_id, kwargs in rows_to_show(args.fast_render):
+        if args.only not in env_id:
+            continue
         try:
             env = gym.make(env_id, **kwargs)
         except CarlaUnavailableError as exc:

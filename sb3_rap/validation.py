@@ -401,6 +401,7 @@ PENDULUM_RULES: dict[str, Rule] = {
     "episode_frames": POSITIVE_INT,
     "video_dir": optional(PATH),
     "max_frames": POSITIVE_INT,
+    "distractors": Int(0),
 }
 ROBOSUITE_RULES: dict[str, Rule] = {
     **_STACKED,

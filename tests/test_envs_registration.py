@@ -25,7 +25,7 @@ EXPECTED = (
         "Highway-pixels-v0",
         "CARLA-Town04-v0",
     ]
-    + [f"PixelPendulum-{bg}-v0" for bg in ("none", "natural", "noise", "color")]
+    + [f"PixelPendulum-{bg}{d}-v0" for bg in ("none", "natural", "noise", "color") for d in ("", "-distractor")]
 )
 
 

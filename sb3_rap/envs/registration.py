@@ -20,16 +20,17 @@ def robosuite_id(task: str, distracted: bool) -> str:
     return f"Robosuite-{task}-distracted-v0" if distracted else f"Robosuite-{task}-v0"
 
 
-def pendulum_id(background: str) -> str:
-    """:return: e.g. ``PixelPendulum-natural-v0``"""
-    return f"PixelPendulum-{background}-v0"
+def pendulum_id(background: str, distractor: bool = False) -> str:
+    """:return: e.g. ``PixelPendulum-natural-v0``, or ``PixelPendulum-natural-distractor-v0`` with one
+    distractor pendulum"""
+    return f"PixelPendulum-{background}{'-distractor' if distractor else ''}-v0"
 
 
 def env_ids() -> list[str]:
     """:return: every id this package registers"""
     ids = [dmc_id(d, t, b) for d, t in PAPER_TASKS for b in BACKGROUNDS] + ["DMC-v0"]
     ids += [robosuite_id(t, d) for t in ROBOSUITE_TASKS for d in (False, True)]
-    ids += [pendulum_id(b) for b in BACKGROUNDS]
+    ids += [pendulum_id(b, d) for b in BACKGROUNDS for d in (False, True)]
     return ids + ["Highway-pixels-v0", "CARLA-Town04-v0"]
 
 
@@ -65,7 +66,13 @@ def register_envs() -> None:
                 distracted=distracted,
             )
     for background in BACKGROUNDS:
-        _register(pendulum_id(background), "sb3_rap.envs.pendulum:PixelPendulumEnv", background=background)
+        for distractor in (False, True):
+            _register(
+                pendulum_id(background, distractor),
+                "sb3_rap.envs.pendulum:PixelPendulumEnv",
+                background=background,
+                distractors=int(distractor),
+            )
     _register("Highway-pixels-v0", "sb3_rap.envs.highway:HighwayPixelsEnv")
     # A CARLA server is not deterministic under a seed (its physics and traffic run on their own).
     _register("CARLA-Town04-v0", "sb3_rap.envs.carla:CarlaEnv", nondeterministic=True, town="Town04")

@@ -135,7 +135,9 @@ def render(algo: str) -> str:
         for distracted in (False, True)
     )
     pendulum_body = "  <<: *dmc\n  n_timesteps: 100000\n"
-    pendulum = _aliased([pendulum_id(b) for b in BACKGROUNDS], "pixel-pendulum", pendulum_body)
+    pendulum = _aliased(
+        [pendulum_id(b, d) for b in BACKGROUNDS for d in (False, True)], "pixel-pendulum", pendulum_body
+    )
     header = HEADER.format(
         cls=ALGORITHMS[algo].cls.__name__,
         algo=algo,

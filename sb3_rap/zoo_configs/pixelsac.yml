@@ -87,9 +87,13 @@ Robosuite-TwoArmPegInHole-distracted-v0: *robosuite
 PixelPendulum-none-v0: &pixel-pendulum
   <<: *dmc
   n_timesteps: 100000
+PixelPendulum-none-distractor-v0: *pixel-pendulum
 PixelPendulum-natural-v0: *pixel-pendulum
+PixelPendulum-natural-distractor-v0: *pixel-pendulum
 PixelPendulum-noise-v0: *pixel-pendulum
+PixelPendulum-noise-distractor-v0: *pixel-pendulum
 PixelPendulum-color-v0: *pixel-pendulum
+PixelPendulum-color-distractor-v0: *pixel-pendulum
 
 # Driving
 Highway-pixels-v0: *highway
