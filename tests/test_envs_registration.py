@@ -25,7 +25,11 @@ EXPECTED = (
         "Highway-pixels-v0",
         "CARLA-Town04-v0",
     ]
-    + [f"PixelPendulum-{bg}{d}-v0" for bg in ("none", "natural", "noise", "color") for d in ("", "-distractor")]
+    + [
+        f"PixelPendulum-{bg}{d}-v0"
+        for bg in ("none", "natural", "noise", "color")
+        for d in ("", "-distractor")
+    ]
 )
 
 
