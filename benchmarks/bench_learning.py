@@ -58,6 +58,15 @@ PIXEL_KWARGS = dict(
 )
 
 
+def load_saved_model(path: Path | str, label: str | None = None):
+    """A model a grid saved (``runs/<task>/<label>/seed<k>.zip``), loaded on the CPU with its method's
+    class; ``label`` defaults to the zip's folder, the method's label in the grid."""
+    from sb3_rap.experiments.methods import method_class
+
+    label = label or Path(path).parent.name
+    return method_class(method_spec(label)[0]).load(path, device="cpu")
+
+
 def method_spec(label: str) -> tuple[str, dict]:
     """``"rapsac+preset=official+rap_coef=0.1"`` -> ``("rapsac", {"preset": "official", "rap_coef": 0.1})``;
     ``policy.<key>=<value>`` goes into ``policy_kwargs``: ``{"policy_kwargs": {"actor_encoder": "shared"}}``."""
@@ -412,7 +421,6 @@ def tsne_figure(out: Path, task: str, methods: list[str]) -> list[str]:
     import gymnasium as gym
 
     import sb3_rap.envs  # noqa: F401
-    from sb3_rap.experiments.methods import method_class
     from sb3_rap.experiments.tsne import encode, plot_tsne, rollout, tsne
 
     grid = json.loads((out / "grid.json").read_text())
@@ -421,7 +429,7 @@ def tsne_figure(out: Path, task: str, methods: list[str]) -> list[str]:
         zips = sorted((out / "runs" / task / m).glob("seed*.zip"))
         if not zips:
             continue
-        model = method_class(method_spec(m)[0]).load(zips[0], device="cpu")
+        model = load_saved_model(zips[0], m)
         env = gym.make(task, split="eval", **PIXEL_ENV.get(task, {}))
         observations, backgrounds = rollout(model, env, episodes=2, seed=grid["seeds"][0])
         latents = encode(model, observations, backgrounds)

@@ -5,7 +5,8 @@ evaluation episodes (seeds 10000-10009, deterministic actions) over three backgr
 footage (what the benchmark scores), the training footage, and none (the plain sky). For each it prints
 the mean return and splits it into the swing-up (the agent steps until the pole first stays within
 0.3 rad of upright for 10 steps) and the balance after it: the cost there per step, the mean |theta| and
-|u|, and how many episodes never settle (docs/learning.md section 1n).
+|u|, and how many episodes never settle; below the table, each model's episode returns on the held-out
+footage, in episode order (docs/learning.md section 1n).
 
     python benchmarks/probe_final_policy.py results/probe_end/*/runs/PixelPendulum-natural-v0/*/seed4.zip
 """
@@ -19,8 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, method_spec
-from sb3_rap.experiments.methods import method_class
+from bench_learning import PIXEL_ENV, load_saved_model
 
 TASK = "PixelPendulum-natural-v0"
 BACKGROUNDS = {  # name: (env id, split)
@@ -70,13 +70,16 @@ def main() -> None:
         "| balance mean abs(theta) | balance mean abs(u) | never settled |"
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    held_out = {}
     for path in args.models:
         label = path.parent.name
-        model = method_class(method_spec(label)[0]).load(path, device="cpu")
+        model = load_saved_model(path)
         for name, (env_id, split) in BACKGROUNDS.items():
             env = gym.make(env_id, split=split, **PIXEL_ENV[TASK])
             rows = [episode(model, env, 10_000 + k) for k in range(args.episodes)]
             col = {key: np.array([r[key] for r in rows], float) for key in rows[0]}
+            if name == "held-out footage":
+                held_out[f"{label} seed {path.stem.removeprefix('seed')}"] = col["return"]
             balanced = ~np.isnan(col["balance_cost"])
             mean_balanced = {key: col[key][balanced].mean() if balanced.any() else np.nan for key in col}
             print(
@@ -85,6 +88,9 @@ def main() -> None:
                 f"| {mean_balanced['balance_cost']:.3f} | {mean_balanced['theta']:.3f} "
                 f"| {mean_balanced['u']:.3f} | {int((~balanced).sum())} |"
             )
+    print("\nreturns per episode on the held-out footage:")
+    for name, returns in held_out.items():
+        print(f"  {name}: " + ", ".join(f"{r:.0f}" for r in returns))
 
 
 if __name__ == "__main__":

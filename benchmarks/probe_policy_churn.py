@@ -22,8 +22,7 @@ import torch as th
 from stable_baselines3.common.logger import Logger
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, evaluate, method_spec
-from sb3_rap.experiments.methods import method_class
+from bench_learning import PIXEL_ENV, evaluate, load_saved_model
 
 TASK = "PixelPendulum-natural-v0"
 
@@ -79,7 +78,7 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for path in args.models:
         label = path.parent.name
-        model = method_class(method_spec(label)[0]).load(path, device="cpu")
+        model = load_saved_model(path)
         model.set_logger(Logger(folder=None, output_formats=[]))
         fill_buffer(model, args.fill, seed=0)
         env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])

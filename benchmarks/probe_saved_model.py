@@ -22,8 +22,7 @@ import numpy as np
 import torch as th
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, method_spec
-from sb3_rap.experiments.methods import method_class
+from bench_learning import PIXEL_ENV, load_saved_model
 from sb3_rap.nn.distances import angle
 
 TASK = "PixelPendulum-natural-v0"
@@ -80,7 +79,7 @@ def main() -> None:
     args = parser.parse_args()
     for path in args.models:
         method = path.split("/")[-2]
-        model = method_class(method_spec(method)[0]).load(path, device="cpu")
+        model = load_saved_model(path)
         observations, actions, rewards = rollout(model)
         with th.no_grad():
             norms = model.policy.embed(observations).float().pow(2).sum(-1)

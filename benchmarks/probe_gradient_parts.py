@@ -1,0 +1,91 @@
+"""Probe: what each loss asks of a trained pixel model's encoder, on one replay batch after another.
+
+Loads models a ``bench_learning.py pixels`` grid saved (``seed<k>.zip``), fills a fresh replay buffer
+with the policy's own 2000 steps on the training footage (as ``probe_policy_churn.py``), and on
+``--batches`` sampled batches takes the encoder's gradient of each part of the loss that steps it: the
+TD loss, and for a metric method each weighted term of its objective on its own (RAP's
+``rap_coef * L_RAP``, ``reward_coef * L_r``, ``dynamics_coef * L_P``). It prints each part's gradient
+norm and its cosine with the TD loss's gradient, averaged over the batches (docs/learning.md 1n). The
+objective is read in eval mode, so the fitted units are used as the model saved them and not moved.
+
+    python benchmarks/probe_gradient_parts.py results/probe_end/*/runs/PixelPendulum-natural-v0/*/seed4.zip
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.logger import Logger
+
+from bench_learning import load_saved_model
+from probe_policy_churn import fill_buffer
+
+PARTS = {"RAP": "rap_coef", "reward NLL": "reward_coef", "dynamics NLL": "dynamics_coef"}
+
+
+def encoder_gradient(loss: th.Tensor, parameters: list[th.nn.Parameter]) -> th.Tensor:
+    grads = th.autograd.grad(loss, parameters, retain_graph=True, allow_unused=True)
+    return th.cat([(g if g is not None else th.zeros_like(p)).flatten() for g, p in zip(grads, parameters)])
+
+
+def part_gradients(model, batch_size: int) -> dict[str, th.Tensor]:
+    """The encoder gradient of the TD loss and of each objective term alone, on one batch."""
+    encoder = list(model.policy.encoder.parameters())
+    data = model.replay_buffer.sample(batch_size)
+    ent_coef = th.exp(model.log_ent_coef.detach())
+    objective = model.objective
+    weights = {name: getattr(objective, attr) for name, attr in PARTS.items()} if objective else {}
+    state = th.get_rng_state()  # the same augmentation and pairs for every part
+    grads = {}
+    for name in ["TD", *weights]:
+        th.set_rng_state(state)
+        for other, attr in PARTS.items():
+            if other in weights:
+                setattr(objective, attr, weights[other] if other == name else 0.0)
+        _, _, critic_loss, aux_loss = model._losses(data, ent_coef, defaultdict(list))
+        grads[name] = encoder_gradient(critic_loss if name == "TD" else aux_loss, encoder)
+    for name, attr in PARTS.items():
+        if name in weights:
+            setattr(objective, attr, weights[name])
+    return grads
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
+    )
+    parser.add_argument("--batches", type=int, default=8)
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    print("| model | part | encoder gradient norm | cosine with the TD gradient |")
+    print("| --- | --- | --- | --- |")
+    for path in args.models:
+        model = load_saved_model(path)
+        model.set_logger(Logger(folder=None, output_formats=[]))
+        fill_buffer(model, 2000, seed=0)
+        model.policy.set_training_mode(True)
+        if model.objective is not None:
+            model.objective.eval()
+        norms, cosines = defaultdict(list), defaultdict(list)
+        for _ in range(args.batches):
+            grads = part_gradients(model, model.batch_size)
+            for name, grad in grads.items():
+                norms[name].append(float(grad.norm()))
+                cosines[name].append(float(th.nn.functional.cosine_similarity(grad, grads["TD"], dim=0)))
+        for name in norms:
+            print(
+                f"| {path.parent.name} seed {path.stem.removeprefix('seed')} | {name} | {np.mean(norms[name]):.4g} "
+                f"| {np.mean(cosines[name]):.3f} |",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
