@@ -51,6 +51,8 @@ bench: install
 bench-learning: install
 	$(BIN)/python benchmarks/bench_learning.py state --out results/bench_learning/state
 	$(BIN)/python benchmarks/bench_learning.py pixels --out results/bench_learning/pixels_tied --seeds 0 1 2
+	$(BIN)/python benchmarks/bench_learning.py pixels --out results/bench_learning/distractor \
+	  --tasks PixelPendulum-natural-distractor-v0 --methods pixelsac rapsac
 
 clean:
 	rm -rf $(VENV) *.egg-info
