@@ -58,6 +58,17 @@ PIXEL_KWARGS = dict(
 )
 
 
+def saved_models_parser(description: str | None) -> argparse.ArgumentParser:
+    """A probe's command line: the ``seed<k>.zip`` files of bench_learning pixel grids, as ``models``."""
+    parser = argparse.ArgumentParser(
+        description=description, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
+    )
+    return parser
+
+
 def load_saved_model(path: Path | str, label: str | None = None):
     """A model a grid saved (``runs/<task>/<label>/seed<k>.zip``), loaded on the CPU with its method's
     class; ``label`` defaults to the zip's folder, the method's label in the grid."""

@@ -13,14 +13,11 @@ footage, in episode order (docs/learning.md section 1n).
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model
+from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser
 
 TASK = "PixelPendulum-natural-v0"
 BACKGROUNDS = {  # name: (env id, split)
@@ -57,12 +54,7 @@ def episode(model, env, seed: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument(
-        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
-    )
+    parser = saved_models_parser(__doc__)
     parser.add_argument("--episodes", type=int, default=10)
     args = parser.parse_args()
     print(

@@ -13,15 +13,13 @@ objective is read in eval mode, so the fitted units are used as the model saved 
 
 from __future__ import annotations
 
-import argparse
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 import torch as th
 from stable_baselines3.common.logger import Logger
 
-from bench_learning import load_saved_model
+from bench_learning import load_saved_model, saved_models_parser
 from probe_policy_churn import fill_buffer
 
 PARTS = {"RAP": "rap_coef", "reward NLL": "reward_coef", "dynamics NLL": "dynamics_coef"}
@@ -55,12 +53,7 @@ def part_gradients(model, batch_size: int) -> dict[str, th.Tensor]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument(
-        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
-    )
+    parser = saved_models_parser(__doc__)
     parser.add_argument("--batches", type=int, default=8)
     args = parser.parse_args()
     th.set_num_threads(1)

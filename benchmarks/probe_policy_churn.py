@@ -13,16 +13,13 @@ over the trunk), per gradient step, on a fixed set of held-out observations (doc
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3.common.logger import Logger
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, evaluate, load_saved_model
+from bench_learning import PIXEL_ENV, evaluate, load_saved_model, saved_models_parser
 
 TASK = "PixelPendulum-natural-v0"
 
@@ -60,12 +57,7 @@ def actor_view(model, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument(
-        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
-    )
+    parser = saved_models_parser(__doc__)
     parser.add_argument("--fill", type=int, default=3000, help="transitions in the fresh replay buffer")
     parser.add_argument("--updates", type=int, default=20)
     args = parser.parse_args()

@@ -13,16 +13,13 @@ tell apart would show as a lower R^2.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import torch as th
 from sklearn.linear_model import RidgeCV
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model
+from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser
 
 TASK = "PixelPendulum-natural-v0"
 
@@ -55,12 +52,7 @@ def held_out_r2(features: np.ndarray, targets: np.ndarray) -> np.ndarray:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument(
-        "models", nargs="+", type=Path, help="seed<k>.zip files of bench_learning pixel grids"
-    )
+    parser = saved_models_parser(__doc__)
     args = parser.parse_args()
     th.set_num_threads(1)
     print("| model | R^2 from phi(s): cos, sin, velocity | R^2 from the actor's input: cos, sin, velocity |")
