@@ -78,6 +78,11 @@ def load_saved_model(path: Path | str, label: str | None = None):
     return method_class(method_spec(label)[0]).load(path, device="cpu")
 
 
+def task_of(path: Path | str) -> str:
+    """The env id of a model a grid saved: the folder above its method's (``runs/<task>/<label>/``)."""
+    return Path(path).parents[1].name
+
+
 def method_spec(label: str) -> tuple[str, dict]:
     """``"rapsac+preset=official+rap_coef=0.1"`` -> ``("rapsac", {"preset": "official", "rap_coef": 0.1})``;
     ``policy.<key>=<value>`` goes into ``policy_kwargs``: ``{"policy_kwargs": {"actor_encoder": "shared"}}``."""

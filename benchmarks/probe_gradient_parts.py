@@ -19,7 +19,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.logger import Logger
 
-from bench_learning import load_saved_model, saved_models_parser
+from bench_learning import load_saved_model, saved_models_parser, task_of
 from probe_policy_churn import fill_buffer
 
 PARTS = {"RAP": "rap_coef", "reward NLL": "reward_coef", "dynamics NLL": "dynamics_coef"}
@@ -62,7 +62,7 @@ def main() -> None:
     for path in args.models:
         model = load_saved_model(path)
         model.set_logger(Logger(folder=None, output_formats=[]))
-        fill_buffer(model, 2000, seed=0)
+        fill_buffer(model, task_of(path), 2000, seed=0)
         model.policy.set_training_mode(True)
         if model.objective is not None:
             model.objective.eval()

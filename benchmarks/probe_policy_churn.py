@@ -19,14 +19,12 @@ import torch as th
 from stable_baselines3.common.logger import Logger
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, evaluate, load_saved_model, saved_models_parser
-
-TASK = "PixelPendulum-natural-v0"
+from bench_learning import PIXEL_ENV, evaluate, load_saved_model, saved_models_parser, task_of
 
 
-def fill_buffer(model, steps: int, seed: int) -> None:
-    """``steps`` transitions of the policy's stochastic actions on the training footage."""
-    env = gym.make(TASK, **PIXEL_ENV[TASK])
+def fill_buffer(model, task: str, steps: int, seed: int) -> None:
+    """``steps`` transitions of the policy's stochastic actions on ``task``'s training footage."""
+    env = gym.make(task, **PIXEL_ENV[task])
     obs, _ = env.reset(seed=seed)
     for _ in range(steps):
         action, _ = model.predict(obs, deterministic=False)
@@ -37,8 +35,8 @@ def fill_buffer(model, steps: int, seed: int) -> None:
         obs = next_obs if not (terminated or truncated) else env.reset()[0]
 
 
-def held_out_observations(n: int = 200) -> th.Tensor:
-    env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+def held_out_observations(task: str, n: int = 200) -> th.Tensor:
+    env = gym.make(task, split="eval", **PIXEL_ENV[task])
     obs, _ = env.reset(seed=123)
     frames = []
     for _ in range(n):
@@ -62,18 +60,18 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=20)
     args = parser.parse_args()
     th.set_num_threads(1)
-    observations = held_out_observations()
     print(
         "| model | return mean over steps | std | min | max | mean abs change of the action per step "
         "| relative change of the actor's input per step |"
     )
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for path in args.models:
-        label = path.parent.name
+        label, task = path.parent.name, task_of(path)
+        observations = held_out_observations(task)
         model = load_saved_model(path)
         model.set_logger(Logger(folder=None, output_formats=[]))
-        fill_buffer(model, args.fill, seed=0)
-        env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+        fill_buffer(model, task, args.fill, seed=0)
+        env = gym.make(task, split="eval", **PIXEL_ENV[task])
         returns, action_moves, input_moves = [evaluate(model, env, 10, 10_000)], [], []
         before = actor_view(model, observations)
         for _ in range(args.updates):
