@@ -8,7 +8,8 @@ the share of its normalised input in the 10% of dimensions with the smallest gai
 mean gain, and the collapse diagnostics (docs/learning.md, section 1b). For RAPSAC it also prints the two
 sides of Eq. 15 on random pairs: the mean angle theta of phi(s), of the dynamics model's predicted next
 states and ``||mu_P||^2``, the mean ``d - gamma d'``, the mean reward term ``|r_i - r_j|``, the reward head's mean sigma and the mean
-signed root of Eq. 15's target (its reward correction as the objective has it)
+signed root of Eq. 15's target (its reward correction as the objective has it) and the share of
+pairs whose corrected target is negative
 (docs/learning.md, section 1g); with fitted units (section 1l) the norm unit c, and k is the angle unit;
 and the two parts of Eq. 15's residual with their fit to the target (``unit_fit_terms``, section 1m).
 
@@ -86,6 +87,7 @@ def rap_terms(model, data, z) -> dict:
         "reward_gap": float((rewards - rewards[j]).abs().mean()),
         "reward_sigma": float(sigma.mean()),
         "root_target": float(signed_root(target).mean()),
+        "negative_target_share": float((target < 0).float().mean()),
     }
 
 
