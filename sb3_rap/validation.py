@@ -26,7 +26,6 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from sb3_rap.experiments.validation import parameters
-from sb3_rap.nn.heads import DynamicsHead
 from sb3_rap.nn.init import WEIGHT_INITS
 from sb3_rap.nn.losses import RAP_FORMS
 from sb3_rap.objectives.rap import METRIC_UNITS, NEXT_STATE_DISTANCES, NEXT_STATE_ENCODERS, REWARD_SCALES
@@ -330,7 +329,6 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "reward_sigma_bounds": optional(SIGMA_BOUNDS),
     "dynamics_sigma_bounds": SIGMA_BOUNDS,
     "residual_dynamics": optional(FLAG),
-    "dynamics_start": OneOf(DynamicsHead.STARTS),
     "next_state_encoder": optional(OneOf(NEXT_STATE_ENCODERS)),
     "absorbing_terminals": FLAG,
     "reward_scale": OneOf(REWARD_SCALES),

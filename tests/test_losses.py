@@ -254,28 +254,6 @@ def test_residual_dynamics_head_predicts_the_embedding_plus_a_change():
     torch.testing.assert_close(sigma, plain_sigma)
 
 
-def test_residual_dynamics_no_change_start_predicts_the_embedding_and_still_learns():
-    from sb3_rap.nn.heads import DynamicsHead
-    from sb3_rap.nn.init import initialise
-
-    z, a = torch.randn(5, 4), torch.rand(5, 2)
-    for weight_init in ("orthogonal", "torch"):
-        torch.manual_seed(0)
-        head = DynamicsHead(4, 2, hidden=8, residual=True, start="no_change")
-        initialise(head, weight_init)  # re-initialises every Linear, then the head zeroes its mean rows again
-        mu, sigma = head(z, a)
-        torch.testing.assert_close(mu, z)  # mu_P = z exactly
-        assert (sigma > 0).all() and sigma.std() > 0  # the std's rows keep the weight init
-        # the zeroed rows still get a gradient: one step moves the prediction off z
-        (mu - (z + 1.0)).pow(2).sum().backward()
-        assert head.net[-1].weight.grad[:4].abs().sum() > 0
-    torch.manual_seed(0)
-    random_start = DynamicsHead(4, 2, hidden=8, residual=True)
-    assert not torch.allclose(random_start(z, a)[0], z)  # "weight_init": the MLP's random output is kept
-    with pytest.raises(ValueError, match="start must be one of"):
-        DynamicsHead(4, 2, residual=True, start="zero")
-
-
 def test_residual_dynamics_keeps_the_first_rap_targets_small():
     """At initialisation, embeddings of LayerNorm size (||z||^2 ~ n) against a dynamics head that
     predicts ~0 give (d - gamma d')^2 ~ (2n)^2; predicting "no change" gives ((1 - gamma) d)^2."""

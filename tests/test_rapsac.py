@@ -286,16 +286,6 @@ def test_presets_choose_the_next_state_encoder(preset, next_state_encoder, resid
     assert overridden.objective.dynamics_head.residual is not residual
 
 
-def test_dynamics_start_reaches_the_head_after_the_models_weight_init():
-    model = tiny_rapsac(dynamics_start="no_change")
-    head = model.objective.dynamics_head
-    z = torch.randn(3, model.features_dim)
-    torch.testing.assert_close(head(z, torch.zeros(3, model.action_dim))[0], z)
-    assert tiny_rapsac().objective.dynamics_head.start == "weight_init"
-    with pytest.raises(ValueError, match="dynamics_start"):
-        tiny_rapsac(dynamics_start="zero")
-
-
 def test_official_preset_values_and_override():
     model = tiny_rapsac(preset="official", angle_weight=1e-3)
     assert model.angle_weight == 1e-3 and model.next_state_distance == "w2"

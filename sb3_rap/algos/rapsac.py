@@ -127,9 +127,6 @@ class RAPSAC(MetricSAC):
         ``mu_P = z + MLP(z, a)`` (ours; preset "default"); False ("paper", "official") is the plain MLP
         of the paper and the released code, whose untrained predictions near the origin make the first
         RAP targets pull every pair together (docs/learning.md, section 1g)
-    :param dynamics_start: the residual head's first predictions: "weight_init" (the weight init's
-        output, ``mu_P = z + MLP(z, a)`` with a random MLP) or "no_change" (the mean's output rows zeroed,
-        ``mu_P = z``; docs/learning.md section 1o)
     :param next_state_encoder: the encoder that embeds s for the dynamics model's next-state
         prediction in the RAP target: "target" phi_bar(s) (preset "default") or "online" phi(s)
         ("paper", "official")
@@ -169,7 +166,6 @@ class RAPSAC(MetricSAC):
         reward_sigma_bounds: tuple[float, float] | None = None,
         dynamics_sigma_bounds: tuple[float, float] = RAP_DEFAULTS["dynamics_sigma_bounds"],
         residual_dynamics: bool | None = None,
-        dynamics_start: str = RAP_DEFAULTS["dynamics_start"],
         next_state_encoder: str | None = None,
         absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
         reward_scale: str = RAP_DEFAULTS["reward_scale"],
@@ -215,7 +211,6 @@ class RAPSAC(MetricSAC):
         self.learned_dynamics = learned_dynamics
         self.dynamics_sigma_bounds = as_pair(dynamics_sigma_bounds)
         self.residual_dynamics = resolved["residual_dynamics"]
-        self.dynamics_start = dynamics_start
         self.next_state_encoder = resolved["next_state_encoder"]
         self.absorbing_terminals = absorbing_terminals
         self.reward_scale = reward_scale
@@ -257,7 +252,6 @@ class RAPSAC(MetricSAC):
             reward_sigma_bounds=self.reward_sigma_bounds,
             dynamics_sigma_bounds=self.dynamics_sigma_bounds,
             residual_dynamics=self.residual_dynamics,
-            dynamics_start=self.dynamics_start,
             next_state_encoder=self.next_state_encoder,
             absorbing_terminals=self.absorbing_terminals,
             reward_scale=self.reward_scale,

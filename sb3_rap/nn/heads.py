@@ -59,13 +59,7 @@ class DynamicsHead(GaussianHead):
     :param sigma_bounds: (sigma_min, sigma_max)
     :param residual: predict the change of the embedding, ``mu_P = z + MLP(z, a)``, so that the
         untrained model says "no change" instead of "0"
-    :param start: with ``residual``, ``"no_change"`` zeroes the mean's half of the output layer after the
-        weight init (:meth:`after_weight_init`), so that the untrained model predicts ``mu_P = z``
-        exactly; ``"weight_init"`` keeps the weight init's output, whose ``||MLP(z, a)||^2`` is about
-        13% of ``||z||^2`` under the orthogonal init (docs/learning.md section 1o)
     """
-
-    STARTS = ("weight_init", "no_change")
 
     def __init__(
         self,
@@ -74,23 +68,9 @@ class DynamicsHead(GaussianHead):
         hidden: int = HIDDEN,
         sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         residual: bool = False,
-        start: str = "weight_init",
     ):
         super().__init__(features_dim + action_dim, features_dim, hidden, sigma_bounds)
-        if start not in self.STARTS:
-            raise ValueError(f"start must be one of {self.STARTS}, got {start!r}")
         self.residual = residual
-        self.start = start
-        self.after_weight_init()
-
-    def after_weight_init(self) -> None:
-        """Zero the mean's rows of the output layer (``start="no_change"`` with ``residual``); called
-        again by :func:`sb3_rap.nn.init.initialise` after it re-initialises the weights."""
-        if self.residual and self.start == "no_change":
-            output, n = self.net[-1], self.net[-1].out_features // 2
-            with torch.no_grad():
-                output.weight[:n].zero_()
-                output.bias[:n].zero_()
 
     def forward(self, z: Tensor, actions: Tensor) -> tuple[Tensor, Tensor]:  # type: ignore[override]
         mu, sigma = super().forward(torch.cat([z, actions.to(z.dtype)], dim=-1))

@@ -35,14 +35,8 @@ def orthogonal_init(module: nn.Module) -> None:
 def initialise(module: nn.Module, weight_init: str) -> None:
     """:param module: networks to initialise in place
     :param weight_init: "orthogonal" (:func:`orthogonal_init`, the released code's) or "torch"
-        (PyTorch's defaults, left untouched)
-
-    Then every submodule with an ``after_weight_init`` method (a head that sets part of its output
-    layer itself) runs it."""
+        (PyTorch's defaults, left untouched)"""
     if weight_init not in WEIGHT_INITS:
         raise ValueError(f"weight_init must be one of {WEIGHT_INITS}, got {weight_init!r}")
     if weight_init == "orthogonal":
         module.apply(orthogonal_init)
-    for submodule in module.modules():
-        if callable(hook := getattr(submodule, "after_weight_init", None)):
-            hook()

@@ -51,7 +51,6 @@ class RAPObjective(AuxiliaryObjective):
     :param reward_sigma_bounds: (min, max) of the reward std
     :param dynamics_sigma_bounds: (min, max) of the dynamics std
     :param residual_dynamics: the dynamics mean is ``z + MLP(z, a)`` (see ``RAPSAC``)
-    :param dynamics_start: the residual head's start, "weight_init" or "no_change" (``DynamicsHead``'s ``start``)
     :param next_state_encoder: which encoder embeds s before the dynamics model predicts the next
         state of the RAP target: "target" phi_bar(s) (needs ``batch.z_target``) or "online" phi(s)
     :param absorbing_terminals: a terminated transition's next state is the absorbing state (see
@@ -90,7 +89,6 @@ class RAPObjective(AuxiliaryObjective):
         reward_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         dynamics_sigma_bounds: tuple[float, float] = SIGMA_BOUNDS,
         residual_dynamics: bool = True,
-        dynamics_start: str = "weight_init",
         next_state_encoder: str = "target",
         absorbing_terminals: bool = True,
         reward_scale: str = "none",
@@ -147,7 +145,7 @@ class RAPObjective(AuxiliaryObjective):
         )
         self.reward_head = RewardHead(features_dim, hidden, reward_sigma_bounds)
         self.dynamics_head = DynamicsHead(
-            features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics, dynamics_start
+            features_dim, action_dim, hidden, dynamics_sigma_bounds, residual_dynamics
         )
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
