@@ -333,7 +333,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "absorbing_terminals": FLAG,
     "reward_scale": OneOf(REWARD_SCALES),
     "metric_units": optional(OneOf(METRIC_UNITS)),
-    "heads_train_encoder": FLAG,
+    "heads_train_encoder": optional(FLAG),
     "head_hidden": POSITIVE_INT,
     "critic_loss": optional(ALGORITHM_RULES["critic_loss"]),
     "max_grad_norm": ALGORITHM_RULES["max_grad_norm"],

@@ -286,6 +286,16 @@ def test_presets_choose_the_next_state_encoder(preset, next_state_encoder, resid
     assert overridden.objective.dynamics_head.residual is not residual
 
 
+@pytest.mark.parametrize(
+    "preset, heads_train_encoder", [("default", False), ("paper", True), ("official", True)]
+)
+def test_presets_choose_whether_the_heads_train_the_encoder(preset, heads_train_encoder):
+    model = tiny_rapsac(preset=preset)
+    assert model.heads_train_encoder is model.objective.heads_train_encoder is heads_train_encoder
+    overridden = tiny_rapsac(preset=preset, heads_train_encoder=not heads_train_encoder)
+    assert overridden.objective.heads_train_encoder is not heads_train_encoder
+
+
 def test_official_preset_values_and_override():
     model = tiny_rapsac(preset="official", angle_weight=1e-3)
     assert model.angle_weight == 1e-3 and model.next_state_distance == "w2"

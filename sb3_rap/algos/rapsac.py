@@ -39,6 +39,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     next_state_encoder=RAP_DEFAULTS["next_state_encoder"],
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
     metric_units="fitted",
+    heads_train_encoder=False,
 )
 PRESETS: dict[str, dict[str, Any]] = {
     "default": _DEFAULT_PRESET,
@@ -51,6 +52,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "next_state_encoder": "online",
         "residual_dynamics": False,
         "metric_units": "fixed",
+        "heads_train_encoder": True,
     },
     "official": {
         **_DEFAULT_PRESET,
@@ -67,6 +69,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "next_state_encoder": "online",
         "residual_dynamics": False,
         "metric_units": "fixed",
+        "heads_train_encoder": True,
     },
 }
 
@@ -93,7 +96,10 @@ class RAPSAC(MetricSAC):
     ``angle_weight="auto"`` sets ``k = rms(r) / ((1 - gamma) pi / 2)`` from the running root mean
     square of the rewards (section 1f: it met the state targets and collapsed on the pixel
     Pendulum, whose rewards carry a large constant offset). A terminated
-    transition leads to the absorbing state (``absorbing_terminals``, section 1c).
+    transition leads to the absorbing state (``absorbing_terminals``, section 1c). The reward and
+    dynamics heads are trained by their NLLs alone, as Algorithm 1's steps 6-7 write it
+    (``heads_train_encoder=False``): through the encoder they cost RAPSAC its lead under a distractor
+    (section 1p).
     ``preset="paper"`` is Eq. 15 as printed (k = 1e-5, the square, Algorithm 1's separate step,
     alpha_RAP = 0.5), the prediction from the online phi(s) that the same loss trains; on Pendulum it
     learned, peaked and then collapsed (docs/learning.md).
@@ -137,8 +143,9 @@ class RAPSAC(MetricSAC):
         (ours, a probe: docs/learning.md section 4); "none" as the paper
     :param metric_units: the units of Def. 5.4's norm and angle parts (preset): "fitted" (both fitted to
         Eq. 15's targets, the default), "scaled" (one fitted unit, k's ratio kept) or "fixed" (the paper's)
-    :param heads_train_encoder: the reward and dynamics NLLs also train the encoder (the released code);
-        False keeps them to the heads (Algorithm 1's steps 6-7)
+    :param heads_train_encoder: the reward and dynamics NLLs also train the encoder (the released code;
+        the presets "paper" and "official", as they were measured); False keeps them to the heads
+        (Algorithm 1's steps 6-7; preset "default", docs/learning.md section 1p)
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -170,7 +177,7 @@ class RAPSAC(MetricSAC):
         absorbing_terminals: bool = RAP_DEFAULTS["absorbing_terminals"],
         reward_scale: str = RAP_DEFAULTS["reward_scale"],
         metric_units: str | None = None,
-        heads_train_encoder: bool = RAP_DEFAULTS["heads_train_encoder"],
+        heads_train_encoder: bool | None = None,
         head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: str | None = None,
         max_grad_norm: float | None = None,
@@ -193,6 +200,7 @@ class RAPSAC(MetricSAC):
             residual_dynamics=residual_dynamics,
             next_state_encoder=next_state_encoder,
             metric_units=metric_units,
+            heads_train_encoder=heads_train_encoder,
         )
         resolved = {k: PRESETS[preset][k] if v is None else v for k, v in given.items()}
         super().__init__(
@@ -215,7 +223,7 @@ class RAPSAC(MetricSAC):
         self.absorbing_terminals = absorbing_terminals
         self.reward_scale = reward_scale
         self.metric_units = resolved["metric_units"]
-        self.heads_train_encoder = heads_train_encoder
+        self.heads_train_encoder = resolved["heads_train_encoder"]
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
