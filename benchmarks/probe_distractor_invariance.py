@@ -29,6 +29,7 @@ import torch as th
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
+from sb3_rap.nn.distances import angle
 
 
 def paired_observations(task: str, episodes: int, steps: int) -> dict[str, np.ndarray]:
@@ -65,10 +66,6 @@ def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.
         trunk, z = model.policy.trunk_and_embed(th.as_tensor(observations))
         q = model.policy.min_q(model.critic, z, th.as_tensor(actions))
         return {"z": z.float(), "actor input": model.policy.actor_features(trunk, z).float(), "Q": q}
-
-
-def angle(x: th.Tensor, y: th.Tensor) -> th.Tensor:
-    return th.arccos(th.nn.functional.cosine_similarity(x, y, dim=1).clamp(-1.0, 1.0))
 
 
 def main() -> None:
