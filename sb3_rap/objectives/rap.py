@@ -193,8 +193,19 @@ class RAPObjective(AuxiliaryObjective):
             "dynamics_mse": float((mu_next - batch.z_next).pow(2).mean()),
         }
 
-    def _next_state_distance(self, batch: MetricBatch, j: Tensor, mu_p: Tensor, sigma_p: Tensor) -> Tensor:
+    def _next_state_distance(
+        self,
+        batch: MetricBatch,
+        j: Tensor,
+        mu_p: Tensor,
+        sigma_p: Tensor,
+        fit_to: tuple[Tensor, Tensor, Tensor] | None = None,
+    ) -> Tensor:
         """The next-state term of Eq. 15 for the pairs (i, j); a target, without gradient.
+
+        ``fit_to = (norm part, angle part, Eq. 15 target)`` of the pairs' own distances first fits the
+        metric's units to them (``metric_units`` "fitted" or "scaled"), so that both sides of Eq. 15 are
+        measured in the new units.
 
         A terminated transition (``dones``, time limits excluded) leads to the absorbing state, which
         is embedded at the origin: its distance to a next state x is ``||x||^2`` (the angle to 0 is
@@ -204,7 +215,13 @@ class RAPObjective(AuxiliaryObjective):
         x, sigma, alive = self._next_states(batch, mu_p, sigma_p)
         if self.learned_dynamics and self.next_state_distance == "w2":
             return per_dim_gaussian_w2(x, sigma, x[j], sigma[j])
-        return self._combine(*self._next_state_parts(x, alive, j))
+        norm_next, angle_next = self._next_state_parts(x, alive, j)
+        if fit_to is not None and self.units is not None:
+            norm_part, angle_part, target = fit_to
+            self.units.update(
+                norm_part - batch.gamma * norm_next, angle_part - batch.gamma * angle_next, signed_root(target)
+            )
+        return self._combine(norm_next, angle_next)
 
     def _next_states(
         self, batch: MetricBatch, mu_p: Tensor, sigma_p: Tensor
@@ -260,18 +277,11 @@ class RAPObjective(AuxiliaryObjective):
             self._auto_angle_weight(r, batch.gamma)
         j = random_pairs(z.shape[0], z.device)
         norm_part, angle_part = rap_distance_parts(z, z[j])
+        fit_to = None
         if self.units is not None and self.training:  # fit the units, then measure both sides in them
-            x, _, alive = self._next_states(batch, mu_p, sigma_p)
-            norm_next, angle_next = self._next_state_parts(x, alive, j)
             target = rap_target(r, r[j], s, s[j], self.reward_correction)
-            self.units.update(
-                norm_part.detach() - batch.gamma * norm_next,
-                angle_part.detach() - batch.gamma * angle_next,
-                signed_root(target),
-            )
-            d_next = self._combine(norm_next, angle_next)
-        else:
-            d_next = self._next_state_distance(batch, j, mu_p, sigma_p)
+            fit_to = (norm_part.detach(), angle_part.detach(), target)
+        d_next = self._next_state_distance(batch, j, mu_p, sigma_p, fit_to)
         d = self._combine(norm_part, angle_part)
         loss_rap = rap_loss(
             d, d_next, r, r[j], s, s[j], batch.gamma, self.reward_correction, self.huber, self.form
