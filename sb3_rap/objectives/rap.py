@@ -219,7 +219,9 @@ class RAPObjective(AuxiliaryObjective):
         if fit_to is not None and self.units is not None:
             norm_part, angle_part, target = fit_to
             self.units.update(
-                norm_part - batch.gamma * norm_next, angle_part - batch.gamma * angle_next, signed_root(target)
+                norm_part - batch.gamma * norm_next,
+                angle_part - batch.gamma * angle_next,
+                signed_root(target),
             )
         return self._combine(norm_next, angle_next)
 
