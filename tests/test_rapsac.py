@@ -287,7 +287,7 @@ def test_presets_choose_the_next_state_encoder(preset, next_state_encoder, resid
 
 
 @pytest.mark.parametrize(
-    "preset, heads_train_encoder", [("default", False), ("paper", True), ("official", True)]
+    "preset, heads_train_encoder", [("default", False), ("paper", False), ("official", True)]
 )
 def test_presets_choose_whether_the_heads_train_the_encoder(preset, heads_train_encoder):
     model = tiny_rapsac(preset=preset)

@@ -52,7 +52,6 @@ PRESETS: dict[str, dict[str, Any]] = {
         "next_state_encoder": "online",
         "residual_dynamics": False,
         "metric_units": "fixed",
-        "heads_train_encoder": True,
     },
     "official": {
         **_DEFAULT_PRESET,
@@ -101,8 +100,8 @@ class RAPSAC(MetricSAC):
     (``heads_train_encoder=False``): through the encoder they cost RAPSAC its lead under a distractor
     (section 1p).
     ``preset="paper"`` is Eq. 15 as printed (k = 1e-5, the square, Algorithm 1's separate step,
-    alpha_RAP = 0.5), the prediction from the online phi(s) that the same loss trains; on Pendulum it
-    learned, peaked and then collapsed (docs/learning.md).
+    alpha_RAP = 0.5, the heads trained by their NLLs alone), the prediction from the online phi(s) that
+    the same loss trains; on Pendulum it learned, peaked and then collapsed (docs/learning.md).
     ``preset="official"`` follows the authors' released code: angle weight 1e-6, per-dimension W2
     next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL weight 0.5,
     critic gradient clipping at 40, the separate step with alpha_RAP = 0.5. An argument left at None takes its preset value; an
@@ -143,9 +142,9 @@ class RAPSAC(MetricSAC):
         (ours, a probe: docs/learning.md section 4); "none" as the paper
     :param metric_units: the units of Def. 5.4's norm and angle parts (preset): "fitted" (both fitted to
         Eq. 15's targets, the default), "scaled" (one fitted unit, k's ratio kept) or "fixed" (the paper's)
-    :param heads_train_encoder: the reward and dynamics NLLs also train the encoder (the released code;
-        the presets "paper" and "official", as they were measured); False keeps them to the heads
-        (Algorithm 1's steps 6-7; preset "default", docs/learning.md section 1p)
+    :param heads_train_encoder: the reward and dynamics NLLs also train the encoder (the released code,
+        preset "official"); False keeps them to the heads (Algorithm 1's steps 6-7: presets "default" and
+        "paper", docs/learning.md section 1p)
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
