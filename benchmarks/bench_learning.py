@@ -190,7 +190,7 @@ def run_one(job: dict) -> dict:
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     if job.get("save_model"):
-        model.save(out.with_suffix(".zip"))  # for the report's t-SNE
+        model.save(out.with_suffix(".zip"))  # for the report's t-SNE (first seed) and the probes
     tmp = out.with_suffix(".tmp")
     tmp.write_text(json.dumps(result))
     os.replace(tmp, out)
@@ -247,7 +247,7 @@ def run_grid(
     """:param env_kwargs: keyword arguments of each task's env (by task id; none for a task not in it)"""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    first_seed = record_grid(out / "grid.json", args)["seeds"][0]
+    record_grid(out / "grid.json", args)
     jobs = []  # seed-major, so that a grid cut short holds whole seeds of every task and method
     for seed in args.seeds:
         for task in tasks:
@@ -266,7 +266,7 @@ def run_grid(
                             env_kwargs=env_kwargs.get(task, {}),
                             eval_env_kwargs=eval_env_kwargs,
                             path=str(path),
-                            save_model=bool(eval_env_kwargs) and seed == first_seed,
+                            save_model=bool(eval_env_kwargs),  # pixels: the t-SNE and the probes
                         )
                     )
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
