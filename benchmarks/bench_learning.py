@@ -5,7 +5,8 @@ median and IQM 95% intervals (rliable), learning curves and the collapse diagnos
     python benchmarks/bench_learning.py report --out results/bench_learning/state       # tables, figures
 
 A method is a name of METHODS, optionally with overrides: ``rapsac+residual_dynamics=False``.
-Each run writes ``<out>/runs/<task>/<method>/seed<k>.json`` when it ends; a rerun skips finished runs.
+Each run writes ``<out>/runs/<task>/<method>/seed<k>.json`` when it ends (a pixel run also its model,
+``seed<k>.zip``, for the t-SNE and the probes); a rerun skips finished runs.
 """
 
 from __future__ import annotations
