@@ -2,7 +2,8 @@
 
 Loads models a ``bench_learning.py pixels`` grid saved (``seed<k>.zip``) and plays bench_learning's 10
 evaluation episodes (seeds 10000-10009, deterministic actions) over three backgrounds: the held-out
-footage (what the benchmark scores), the training footage, and none (the plain sky). For each it prints
+footage (what the benchmark scores), the training footage, and none (the plain sky); the task, with its
+distractor pendulum where it has one, is read from the model's path (``runs/<task>/<method>/``). For each it prints
 the mean return and splits it into the swing-up (the agent steps until the pole first stays within
 0.3 rad of upright for 10 steps) and the balance after it: the cost there per step, the mean |theta| and
 |u|, and how many episodes never settle; below the table, each model's episode returns on the held-out
@@ -17,13 +18,12 @@ import gymnasium as gym
 import numpy as np
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser
+from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
 
-TASK = "PixelPendulum-natural-v0"
-BACKGROUNDS = {  # name: (env id, split)
-    "held-out footage": (TASK, "eval"),
-    "training footage": (TASK, "train"),
-    "none": ("PixelPendulum-none-v0", "eval"),
+BACKGROUNDS = {  # name: (background, split)
+    "held-out footage": ("natural", "eval"),
+    "training footage": ("natural", "train"),
+    "none": ("none", "eval"),
 }
 UPRIGHT, SETTLE = 0.3, 10
 
@@ -65,9 +65,10 @@ def main() -> None:
     held_out = {}
     for path in args.models:
         label = path.parent.name
-        model = load_saved_model(path)
-        for name, (env_id, split) in BACKGROUNDS.items():
-            env = gym.make(env_id, split=split, **PIXEL_ENV[TASK])
+        model, task = load_saved_model(path), task_of(path)
+        for name, (background, split) in BACKGROUNDS.items():
+            env_id = task.replace("-natural", f"-{background}")  # the same task over another background
+            env = gym.make(env_id, split=split, **PIXEL_ENV[task])
             rows = [episode(model, env, 10_000 + k) for k in range(args.episodes)]
             col = {key: np.array([r[key] for r in rows], float) for key in rows[0]}
             if name == "held-out footage":
