@@ -1,7 +1,7 @@
 """Probe: what a trained pixel model's embedding and Eq. 15's fit look like on held-out footage.
 
 Loads the models a ``bench_learning.py pixels`` grid saved (its first seed's ``seed<k>.zip``), rolls each
-policy out on the pixel Pendulum's eval split (stochastic actions, 2 episodes of 100 agent steps) and
+policy out on its task's eval split (read from the model's path, ``runs/<task>/<method>/``) (stochastic actions, 2 episodes of 100 agent steps) and
 prints ``||z||^2`` of phi(s) (mean and std over the states; a LayerNorm output starts at n) and the
 final LayerNorm's mean gain. For a RAPSAC model it also prints, on random pairs of those transitions,
 the two sides of Eq. 15 in the default's form: ``x = d - gamma d'`` (d' between the dynamics model's
@@ -14,7 +14,6 @@ root mean square gap, the mean angles, and the share of pairs whose fit would ne
 
 from __future__ import annotations
 
-import argparse
 import math
 
 import gymnasium as gym
@@ -22,15 +21,13 @@ import numpy as np
 import torch as th
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model
+from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
 from sb3_rap.nn.distances import angle
 
-TASK = "PixelPendulum-natural-v0"
 
-
-def rollout(model, episodes: int = 2, steps: int = 100) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-    """(observations, actions, rewards) of the policy's stochastic actions on the eval split."""
-    env = gym.make(TASK, split="eval", **PIXEL_ENV[TASK])
+def rollout(model, task: str, episodes: int = 2, steps: int = 100) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    """(observations, actions, rewards) of the policy's stochastic actions on the task's eval split."""
+    env = gym.make(task, split="eval", **PIXEL_ENV[task])
     observations, actions, rewards = [], [], []
     for episode in range(episodes):
         obs, _ = env.reset(seed=100 + episode)
@@ -72,20 +69,16 @@ def eq15_fit(model, observations: th.Tensor, actions: th.Tensor, rewards: th.Ten
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("models", nargs="+", help="zips saved by bench_learning.py pixels")
-    args = parser.parse_args()
+    args = saved_models_parser(__doc__).parse_args()
     for path in args.models:
-        method = path.split("/")[-2]
+        method = path.parent.name
         model = load_saved_model(path)
-        observations, actions, rewards = rollout(model)
+        observations, actions, rewards = rollout(model, task_of(path))
         with th.no_grad():
             norms = model.policy.embed(observations).float().pow(2).sum(-1)
             norm_layer = model.policy.critic.features_extractor.head[1]
             print(
-                f"{method} ({path.split('/')[-1]}): ||z||^2 {norms.mean():.1f} +- {norms.std():.1f} "
+                f"{method} ({path.name}): ||z||^2 {norms.mean():.1f} +- {norms.std():.1f} "
                 f"(n = {model.features_dim}), LayerNorm mean gain {norm_layer.weight.abs().mean():.2f}"
             )
             if getattr(model, "objective", None) is not None and hasattr(model.objective, "dynamics_head"):
