@@ -50,6 +50,7 @@ def rollout(model, task: str, episodes: int = 2, steps: int = 100) -> tuple[th.T
 def eq15_fit(model, observations: th.Tensor, actions: th.Tensor, rewards: th.Tensor) -> str:
     objective = model.objective.eval()
     k, gamma = float(objective.current_angle_weight()), model.gamma
+    c = 1.0 if objective.units is None else float(objective.units.units()[0])  # the norm unit (fitted units)
     z = model.policy.embed(observations).float()
     mu = objective.dynamics_head(model.policy.embed(observations, target=True).float(), actions)[0]
     sigma = objective.reward_head(z)[1]
@@ -58,7 +59,9 @@ def eq15_fit(model, observations: th.Tensor, actions: th.Tensor, rewards: th.Ten
     x = objective.distance(z, z[j]) - gamma * d_next
     root = ((rewards - rewards[j]).pow(2) - sigma.pow(2) - sigma[j].pow(2)).clamp_min(0).sqrt()
     norms = z.pow(2).sum(-1, keepdim=True)
-    asked = (root + gamma * d_next - norms - norms[j]) / k  # the angle theta(z_i, z_j) that fits x = root
+    asked = (
+        root + gamma * d_next - c * (norms + norms[j])
+    ) / k  # the angle theta(z_i, z_j) that fits x = root
     correlation = np.corrcoef(x.flatten(), root.flatten())[0, 1]
     return (
         f"  k {k:g}: x mean {x.mean():.2f} against the target root's {root.mean():.2f} "
