@@ -5,8 +5,10 @@ with the policy's own 2000 steps on the training footage (as ``probe_policy_chur
 ``--batches`` sampled batches takes the encoder's gradient of each part of the loss that steps it: the
 TD loss, and for a metric method each weighted term of its objective on its own (RAP's
 ``rap_coef * L_RAP``, ``reward_coef * L_r``, ``dynamics_coef * L_P``). It prints each part's gradient
-norm and its cosine with the TD loss's gradient, averaged over the batches (docs/learning.md 1n). The
-objective is read in eval mode, so the fitted units are used as the model saved them and not moved.
+norm and its cosine with the TD loss's gradient, averaged over the batches (docs/learning.md 1n); with
+``--per-parameter`` also for each of the encoder's parameter tensors (section 1u). The objective is read in
+eval mode, so the fitted units are used as the model saved them and not moved. A model saved early (a
+``bench_learning.py pixels`` run with a short ``--steps``) shows what the parts ask at the start.
 
     python benchmarks/probe_gradient_parts.py results/probe_end/*/runs/PixelPendulum-natural-v0/*/seed4.zip
 """
@@ -55,10 +57,11 @@ def part_gradients(model, batch_size: int) -> dict[str, th.Tensor]:
 def main() -> None:
     parser = saved_models_parser(__doc__)
     parser.add_argument("--batches", type=int, default=8)
+    parser.add_argument("--per-parameter", action="store_true", help="also each encoder parameter tensor")
     args = parser.parse_args()
     th.set_num_threads(1)
-    print("| model | part | encoder gradient norm | cosine with the TD gradient |")
-    print("| --- | --- | --- | --- |")
+    print("| model | part | encoder parameters | gradient norm | cosine with the TD gradient |")
+    print("| --- | --- | --- | --- | --- |")
     for path in args.models:
         model = load_saved_model(path)
         model.set_logger(Logger(folder=None, output_formats=[]))
@@ -66,16 +69,23 @@ def main() -> None:
         model.policy.set_training_mode(True)
         if model.objective is not None:
             model.objective.eval()
+        named = list(model.policy.encoder.named_parameters())
+        tensors = [("all", slice(None))]
+        if args.per_parameter:
+            ends = np.cumsum([p.numel() for _, p in named])
+            tensors += [(n, slice(end - p.numel(), end)) for (n, p), end in zip(named, ends)]
         norms, cosines = defaultdict(list), defaultdict(list)
         for _ in range(args.batches):
             grads = part_gradients(model, model.batch_size)
             for name, grad in grads.items():
-                norms[name].append(float(grad.norm()))
-                cosines[name].append(float(th.nn.functional.cosine_similarity(grad, grads["TD"], dim=0)))
-        for name in norms:
+                for tensor, part in tensors:
+                    norms[name, tensor].append(float(grad[part].norm()))
+                    cosine = th.nn.functional.cosine_similarity(grad[part], grads["TD"][part], dim=0)
+                    cosines[name, tensor].append(float(cosine))
+        for name, tensor in norms:
             print(
-                f"| {path.parent.name} seed {path.stem.removeprefix('seed')} | {name} | {np.mean(norms[name]):.4g} "
-                f"| {np.mean(cosines[name]):.3f} |",
+                f"| {path.parent.name} seed {path.stem.removeprefix('seed')} | {name} | {tensor} "
+                f"| {np.mean(norms[name, tensor]):.4g} | {np.mean(cosines[name, tensor]):.3f} |",
                 flush=True,
             )
 
