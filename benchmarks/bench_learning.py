@@ -228,7 +228,7 @@ def reference_returns(task: str, episodes: int, env_kwargs: dict) -> dict:
 def record_grid(path: Path, args: argparse.Namespace) -> dict:
     """Write the grid's arguments to ``path``; a grid resumed or extended in the same folder keeps
     the union of the seeds and methods run there, in their first order (the t-SNE reads the first seed)."""
-    from sb3_rap.files import write_json
+    from sb3_rap.files import atomic_write
 
     grid = vars(args).copy()
     if path.exists():
@@ -236,7 +236,7 @@ def record_grid(path: Path, args: argparse.Namespace) -> dict:
         for key in ("seeds", "methods"):
             grid[key] = list(dict.fromkeys((previous.get(key) or []) + (grid[key] or [])))
     # atomically: a grid started beside this one in the same folder reads the file whole
-    write_json(path, json.loads(json.dumps(grid, default=str)))
+    atomic_write(path, lambda f: f.write(json.dumps(grid, indent=1, default=str).encode()))
     return grid
 
 
