@@ -17,8 +17,8 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
+from sb3_rap.envs.registration import pendulum_id
 
 BACKGROUNDS = {  # name: (background, split)
     "held-out footage": ("natural", "eval"),
@@ -66,9 +66,9 @@ def main() -> None:
     for path in args.models:
         label = path.parent.name
         model, task = load_saved_model(path), task_of(path)
+        distractor = bool(gym.spec(task).kwargs.get("distractors"))  # the same task over each background
         for name, (background, split) in BACKGROUNDS.items():
-            env_id = task.replace("-natural", f"-{background}")  # the same task over another background
-            env = gym.make(env_id, split=split, **PIXEL_ENV[task])
+            env = gym.make(pendulum_id(background, distractor), split=split, **PIXEL_ENV[task])
             rows = [episode(model, env, 10_000 + k) for k in range(args.episodes)]
             col = {key: np.array([r[key] for r in rows], float) for key in rows[0]}
             if name == "held-out footage":

@@ -1,7 +1,8 @@
 """Probe: what a trained pixel model's embedding and Eq. 15's fit look like on held-out footage.
 
 Loads the models a ``bench_learning.py pixels`` grid saved (its first seed's ``seed<k>.zip``), rolls each
-policy out on its task's eval split (read from the model's path, ``runs/<task>/<method>/``) (stochastic actions, 2 episodes of 100 agent steps) and
+policy out on its task's eval split (the task read from the model's path, ``runs/<task>/<method>/``;
+stochastic actions, 2 episodes of 100 agent steps) and
 prints ``||z||^2`` of phi(s) (mean and std over the states; a LayerNorm output starts at n) and the
 final LayerNorm's mean gain. For a RAPSAC model it also prints, on random pairs of those transitions,
 the two sides of Eq. 15 in the default's form: ``x = d - gamma d'`` (d' between the dynamics model's
@@ -59,9 +60,8 @@ def eq15_fit(model, observations: th.Tensor, actions: th.Tensor, rewards: th.Ten
     x = objective.distance(z, z[j]) - gamma * d_next
     root = ((rewards - rewards[j]).pow(2) - sigma.pow(2) - sigma[j].pow(2)).clamp_min(0).sqrt()
     norms = z.pow(2).sum(-1, keepdim=True)
-    asked = (
-        root + gamma * d_next - c * (norms + norms[j])
-    ) / k  # the angle theta(z_i, z_j) that fits x = root
+    # the angle theta(z_i, z_j) that fits x = root
+    asked = (root + gamma * d_next - c * (norms + norms[j])) / k
     correlation = np.corrcoef(x.flatten(), root.flatten())[0, 1]
     return (
         f"  k {k:g}: x mean {x.mean():.2f} against the target root's {root.mean():.2f} "
