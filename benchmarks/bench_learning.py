@@ -385,26 +385,28 @@ def report(out: Path) -> None:
                 "(SB3's SAC has no encoder: its flattened observation)."
             ),
             "",
-            "| method | final returns (per seed, in seed order) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std |",
-            "| --- | --- | --- | --- | --- | --- | --- |",
+            "| method | final returns (per seed, in seed order) | median [95% CI] | IQM [95% CI] | eff. rank | mean cos | dim. std | mean \\|\\|z\\|\\|^2 |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for m in methods:
             ends = [r["curve"][-1] for r in task_runs if r["method"] == m]
             rank = np.median([e.get("effective_rank", np.nan) for e in ends])
             cos = np.median([e.get("mean_cosine", np.nan) for e in ends])
             std = np.median([e.get("dimension_std", np.nan) for e in ends])
+            norm2 = np.median([e.get("squared_norm", np.nan) for e in ends])
             lines.append(
-                f"| {m} | {score_cells(m, scores, points, intervals)} | {rank:.1f} | {cos:.2f} | {std:.2f} |"
+                f"| {m} | {score_cells(m, scores, points, intervals)} | {rank:.1f} | {cos:.2f} | {std:.2f} "
+                f"| {norm2:.1f} |"
             )
         lines.append("")
         lines += over_training_table(task_runs, methods, scores)
-        fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
+        fig, axes = plt.subplots(1, 4, figsize=(22, 4.2))
         # distinct colours: tab10's up to 10 methods (tab20 pairs similar hues), tab20's up to 20
         cmap = plt.cm.tab10 if len(methods) <= 10 else plt.cm.tab20
         for colour, m in enumerate(methods):
             curves = [r["curve"] for r in task_runs if r["method"] == m]
             steps = [p["step"] for p in curves[0]]
-            for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine")):
+            for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine", "squared_norm")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
                 colour_m = cmap(colour % cmap.N)
                 ax.plot(steps, np.median(values, 0), label=m, color=colour_m)
@@ -427,6 +429,7 @@ def report(out: Path) -> None:
         axes[0].set(title=f"{task}: eval return (median, IQR over seeds)", xlabel="agent steps")
         axes[1].set(title="effective rank of phi(s) on replay batches", xlabel="agent steps")
         axes[2].set(title="mean pairwise cosine of phi(s)", xlabel="agent steps")
+        axes[3].set(title="mean ||phi(s)||^2", xlabel="agent steps")
         axes[0].legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(out / f"curves_{task}.png", dpi=90)

@@ -155,7 +155,7 @@ def test_diagnostics_of_a_method_without_learned_metric_are_the_collapse_measure
     model = make_model(algo)
     callback = MetricDiagnosticsCallback(log_freq=15)
     model.learn(40, callback=callback)
-    assert set(callback.last) == {"effective_rank", "mean_cosine", "dimension_std"}
+    assert set(callback.last) == {"effective_rank", "mean_cosine", "dimension_std", "squared_norm"}
     assert 0.0 <= callback.last["effective_rank"] <= model.features_dim
     assert -1.0 <= callback.last["mean_cosine"] <= 1.0
 

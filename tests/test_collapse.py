@@ -1,4 +1,4 @@
-"""Collapse diagnostics (effective rank, mean pairwise cosine, per-dimension std) on hand-made batches."""
+"""Collapse diagnostics (effective rank, mean pairwise cosine, per-dimension std, mean squared norm) on hand-made batches."""
 
 from __future__ import annotations
 
@@ -7,7 +7,13 @@ import math
 import pytest
 import torch
 
-from sb3_rap.nn.collapse import collapse_diagnostics, effective_rank, mean_dimension_std, mean_pairwise_cosine
+from sb3_rap.nn.collapse import (
+    collapse_diagnostics,
+    effective_rank,
+    mean_dimension_std,
+    mean_pairwise_cosine,
+    mean_squared_norm,
+)
 
 
 def test_effective_rank_by_hand():
@@ -39,8 +45,13 @@ def test_dimension_std_by_hand():
     assert mean_dimension_std(z) == pytest.approx(0.5)  # stds (1, 0)
 
 
+def test_squared_norm_by_hand():
+    z = torch.tensor([[3.0, 4.0], [1.0, 0.0]])
+    assert mean_squared_norm(z) == pytest.approx(13.0)  # (25 + 1) / 2
+
+
 def test_collapse_diagnostics_keys_and_bad_shape():
     logs = collapse_diagnostics(torch.randn(10, 4, generator=torch.Generator().manual_seed(0)))
-    assert set(logs) == {"effective_rank", "mean_cosine", "dimension_std"}
+    assert set(logs) == {"effective_rank", "mean_cosine", "dimension_std", "squared_norm"}
     with pytest.raises(ValueError, match="B >= 2"):
         collapse_diagnostics(torch.zeros(1, 4))

@@ -33,7 +33,7 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
     :param observations: batch of observations (as the replay buffer returns them)
     :param actions: the batch's actions
     :param next_observations: the batch's next observations
-    :return: ``effective_rank``, ``mean_cosine``, ``dimension_std`` of phi(s) (every method), then the
+    :return: ``effective_rank``, ``mean_cosine``, ``dimension_std``, ``squared_norm`` of phi(s) (every method), then the
         objective's own (for a learned metric, RAP, MICo, DBC: ``distance_{mean,std,min,max}``,
         ``value_gap_mean``, ``bound_violation_rate``, and its heads', e.g. ``reward_sigma_mean``, ``dynamics_mse``)
     """

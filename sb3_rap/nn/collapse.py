@@ -2,7 +2,7 @@
 
 A learned distance alone cannot tell: the RAP distance of Def. 5.4 with a small angle weight reads only
 norms, so equal norms look like a collapse and a collapse onto one direction with varied norms does not.
-These measures look at directions.
+These measures look at directions; the mean squared norm beside them shows the scale.
 """
 
 from __future__ import annotations
@@ -40,13 +40,20 @@ def mean_dimension_std(z: Tensor) -> float:
     return float(z.double().std(0, unbiased=False).mean())
 
 
+def mean_squared_norm(z: Tensor) -> float:
+    """``||z||^2`` averaged over the batch: a LayerNorm embedding with its initial gain and bias has n; a
+    drift from it is a scale the critic reads as a moving input (docs/learning.md 1j, 1v)."""
+    return float(z.double().pow(2).sum(1).mean())
+
+
 def collapse_diagnostics(z: Tensor) -> dict[str, float]:
     """:param z: embeddings, (B, n) with B >= 2
-    :return: ``effective_rank``, ``mean_cosine`` and ``dimension_std`` of the batch"""
+    :return: ``effective_rank``, ``mean_cosine``, ``dimension_std`` and ``squared_norm`` of the batch"""
     if z.dim() != 2 or z.shape[0] < 2:
         raise ValueError(f"collapse diagnostics need a (B, n) batch with B >= 2, got shape {tuple(z.shape)}")
     return {
         "effective_rank": effective_rank(z),
         "mean_cosine": mean_pairwise_cosine(z),
         "dimension_std": mean_dimension_std(z),
+        "squared_norm": mean_squared_norm(z),
     }
