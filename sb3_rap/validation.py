@@ -334,6 +334,7 @@ RAPSAC_RULES: dict[str, Rule] = {  # "preset" is added by RAPSAC from its PRESET
     "reward_scale": OneOf(REWARD_SCALES),
     "metric_units": optional(OneOf(METRIC_UNITS)),
     "heads_train_encoder": optional(FLAG),
+    "metric_projection": FLAG,
     "head_hidden": POSITIVE_INT,
     "critic_loss": optional(ALGORITHM_RULES["critic_loss"]),
     "max_grad_norm": ALGORITHM_RULES["max_grad_norm"],

@@ -494,3 +494,49 @@ def test_a_model_saved_before_fitted_units_existed_loads_in_the_fixed_units_it_l
     again = RAPSAC.load(tmp_path / "new.zip", device="cpu")
     assert again.metric_units == "fitted"
     torch.testing.assert_close(again.objective.units.units(), fitted.objective.units.units())
+
+
+def test_metric_projection_starts_as_a_rotation_and_is_trained_by_the_rap_loss():
+    """``metric_projection``: Def. 5.4 of ``W z`` equals Def. 5.4 of z while W is orthogonal (norms and
+    angles kept), the origin (absorbing state) stays put, and the RAP loss trains W and, through it, z."""
+    from sb3_rap.nn.init import initialise
+    from sb3_rap.objectives.base import MetricBatch
+
+    torch.manual_seed(0)
+    plain = RAPObjective(6, 2, hidden=8, metric_units="fixed")
+    projected = RAPObjective(6, 2, hidden=8, metric_units="fixed", metric_projection=True)
+    initialise(projected, "orthogonal")
+    w = projected.projection.weight.detach()
+    assert torch.allclose(w @ w.T, torch.eye(6), atol=1e-5)
+    x, y = torch.randn(5, 6), torch.randn(5, 6)
+    assert torch.allclose(projected.distance(x, y), plain.distance(x, y), atol=1e-4)
+    assert torch.equal(projected._metric_space(torch.zeros(1, 6)), torch.zeros(1, 6))
+
+    z = torch.randn(16, 6, requires_grad=True)
+    batch = MetricBatch(
+        z,
+        torch.randn(16, 6),
+        torch.randn(16, 6),
+        torch.rand(16, 2),
+        torch.randn(16, 1),
+        torch.zeros(16, 1),
+        0.99,
+    )
+    loss, _ = projected(batch)
+    loss.backward()
+    assert projected.projection.weight.grad.abs().sum() > 0
+    assert z.grad.abs().sum() > 0
+    with pytest.raises(ValueError, match="next_state_distance='rap'"):
+        RAPObjective(6, 2, metric_projection=True, next_state_distance="w2")
+
+
+def test_rapsac_metric_projection_learns_saves_and_loads(tmp_path):
+    model = tiny_rapsac(metric_projection=True)
+    before = model.objective.projection.weight.detach().clone()
+    model.learn(40)
+    assert not torch.equal(before, model.objective.projection.weight)
+    model.save(tmp_path / "m.zip")
+    loaded = RAPSAC.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.metric_projection is True
+    assert torch.equal(loaded.objective.projection.weight, model.objective.projection.weight)
+    assert tiny_rapsac().objective.projection is None  # off by default

@@ -145,6 +145,8 @@ class RAPSAC(MetricSAC):
     :param heads_train_encoder: the reward and dynamics NLLs also train the encoder (the released code,
         preset "official"); False keeps them to the heads (Algorithm 1's steps 6-7: presets "default" and
         "paper", docs/learning.md section 1p)
+    :param metric_projection: measure Def. 5.4 on a linear map ``W phi(s)`` trained by the RAP loss, not
+        on the critic's embedding itself (ours, an option: docs/learning.md 1v)
     :param head_hidden: width of the two-layer reward and dynamics MLPs (App. B.3: 512)
     :param critic_loss: "mse" or "huber" (preset)
     :param max_grad_norm: critic/encoder gradient clipping (preset; ``float("inf")`` disables it)
@@ -177,6 +179,7 @@ class RAPSAC(MetricSAC):
         reward_scale: str = RAP_DEFAULTS["reward_scale"],
         metric_units: str | None = None,
         heads_train_encoder: bool | None = None,
+        metric_projection: bool = RAP_DEFAULTS["metric_projection"],
         head_hidden: int = RAP_DEFAULTS["hidden"],
         critic_loss: str | None = None,
         max_grad_norm: float | None = None,
@@ -223,6 +226,7 @@ class RAPSAC(MetricSAC):
         self.reward_scale = reward_scale
         self.metric_units = resolved["metric_units"]
         self.heads_train_encoder = resolved["heads_train_encoder"]
+        self.metric_projection = metric_projection
         self.head_hidden = head_hidden
         self.angle_weight = resolved["angle_weight"]
         self.next_state_distance = resolved["next_state_distance"]
@@ -264,4 +268,5 @@ class RAPSAC(MetricSAC):
             reward_scale=self.reward_scale,
             metric_units=self.metric_units,
             heads_train_encoder=self.heads_train_encoder,
+            metric_projection=self.metric_projection,
         )

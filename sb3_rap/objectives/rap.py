@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 
 from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance_parts
 from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
@@ -65,6 +65,10 @@ class RAPObjective(AuxiliaryObjective):
     :param heads_train_encoder: the reward and dynamics NLLs reach the encoder through z (the released
         code, with its weights); False keeps them to the heads, as Algorithm 1's steps 6-7 (the paper),
         so that only L_Q and L_RAP train the encoder
+    :param metric_projection: measure Def. 5.4 on ``W z``, a bias-free linear map trained by L_RAP, instead
+        of on the critic's embedding z (ours, docs/learning.md 1v): the metric's few dimensions can then
+        sit in ``W`` rather than in z; both sides of Eq. 15 (and the absorbing state at the origin) go
+        through the same ``W``; needs ``next_state_distance="rap"``
     """
 
     learns_distance = True
@@ -94,6 +98,7 @@ class RAPObjective(AuxiliaryObjective):
         reward_scale: str = "none",
         metric_units: str = "fixed",
         heads_train_encoder: bool = True,
+        metric_projection: bool = False,
     ) -> None:
         super().__init__()
         if reward_scale not in REWARD_SCALES:
@@ -138,6 +143,13 @@ class RAPObjective(AuxiliaryObjective):
                 f"next_state_distance='rap' (got {next_state_distance!r}) and a number for angle_weight, the "
                 f"angle unit before the first fit (got {angle_weight!r})"
             )
+        if metric_projection and next_state_distance != "rap":
+            raise ValueError(
+                f"metric_projection=True maps embeddings, not Gaussians: it needs next_state_distance='rap' "
+                f"(got {next_state_distance!r})"
+            )
+        # orthogonal at the start (the objective's init): Def. 5.4's distances as without it
+        self.projection = nn.Linear(features_dim, features_dim, bias=False) if metric_projection else None
         self.units = (
             None
             if metric_units == "fixed"
@@ -149,8 +161,13 @@ class RAPObjective(AuxiliaryObjective):
         )
 
     def distance(self, x: Tensor, y: Tensor) -> Tensor:
-        """Def. 5.4, ``||x||^2 + ||y||^2 + k theta(x, y)``, each part in its current unit."""
-        return self._combine(*rap_distance_parts(x, y))
+        """Def. 5.4, ``||x||^2 + ||y||^2 + k theta(x, y)``, each part in its current unit (of ``W x`` and
+        ``W y`` with ``metric_projection``)."""
+        return self._combine(*rap_distance_parts(self._metric_space(x), self._metric_space(y)))
+
+    def _metric_space(self, z: Tensor) -> Tensor:
+        """Where Def. 5.4 is measured: z, or ``W z`` with ``metric_projection``."""
+        return z if self.projection is None else self.projection(z)
 
     def _combine(self, norm_part: Tensor, angle_part: Tensor) -> Tensor:
         norm_unit = 1.0 if self.units is None else self.units.units()[0]
@@ -215,6 +232,8 @@ class RAPObjective(AuxiliaryObjective):
         x, sigma, alive = self._next_states(batch, mu_p, sigma_p)
         if self.learned_dynamics and self.next_state_distance == "w2":
             return per_dim_gaussian_w2(x, sigma, x[j], sigma[j])
+        with torch.no_grad():  # W of the origin is the origin: the absorbing state stays there
+            x = self._metric_space(x)
         norm_next, angle_next = self._next_state_parts(x, alive, j)
         if fit_to is not None and self.units is not None:
             norm_part, angle_part, target = fit_to
@@ -278,7 +297,8 @@ class RAPObjective(AuxiliaryObjective):
         if self.angle_weight == "auto":  # in the units of the rewards the target sees
             self._auto_angle_weight(r, batch.gamma)
         j = random_pairs(z.shape[0], z.device)
-        norm_part, angle_part = rap_distance_parts(z, z[j])
+        z_metric = self._metric_space(z)
+        norm_part, angle_part = rap_distance_parts(z_metric, z_metric[j])
         fit_to = None
         if self.units is not None and self.training:  # fit the units, then measure both sides in them
             target = rap_target(r, r[j], s, s[j], self.reward_correction)
