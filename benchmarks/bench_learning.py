@@ -15,6 +15,7 @@ import argparse
 import json
 import os
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -357,6 +358,14 @@ def over_training_table(task_runs: list[dict], methods: list[str], final: dict[s
     return [*lines, ""]
 
 
+def logged_median(values, axis=None, q: float = 50):
+    """The q-th percentile over the runs that logged a diagnostic (a run older than it reads NaN); NaN
+    where none did."""
+    with warnings.catch_warnings():  # an all-NaN slice is NaN, as it should be
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanpercentile(np.asarray(values, dtype=float), q, axis=axis)
+
+
 def report(out: Path) -> None:
     import matplotlib
 
@@ -390,10 +399,10 @@ def report(out: Path) -> None:
         ]
         for m in methods:
             ends = [r["curve"][-1] for r in task_runs if r["method"] == m]
-            rank = np.median([e.get("effective_rank", np.nan) for e in ends])
-            cos = np.median([e.get("mean_cosine", np.nan) for e in ends])
-            std = np.median([e.get("dimension_std", np.nan) for e in ends])
-            norm2 = np.median([e.get("squared_norm", np.nan) for e in ends])
+            rank = logged_median([e.get("effective_rank", np.nan) for e in ends])
+            cos = logged_median([e.get("mean_cosine", np.nan) for e in ends])
+            std = logged_median([e.get("dimension_std", np.nan) for e in ends])
+            norm2 = logged_median([e.get("squared_norm", np.nan) for e in ends])
             lines.append(
                 f"| {m} | {score_cells(m, scores, points, intervals)} | {rank:.1f} | {cos:.2f} | {std:.2f} "
                 f"| {norm2:.1f} |"
@@ -409,11 +418,11 @@ def report(out: Path) -> None:
             for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine", "squared_norm")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
                 colour_m = cmap(colour % cmap.N)
-                ax.plot(steps, np.median(values, 0), label=m, color=colour_m)
+                ax.plot(steps, logged_median(values, 0), label=m, color=colour_m)
                 ax.fill_between(
                     steps,
-                    np.percentile(values, 25, 0),
-                    np.percentile(values, 75, 0),
+                    logged_median(values, 0, q=25),
+                    logged_median(values, 0, q=75),
                     alpha=0.15,
                     color=colour_m,
                 )
@@ -429,7 +438,7 @@ def report(out: Path) -> None:
         axes[0].set(title=f"{task}: eval return (median, IQR over seeds)", xlabel="agent steps")
         axes[1].set(title="effective rank of phi(s) on replay batches", xlabel="agent steps")
         axes[2].set(title="mean pairwise cosine of phi(s)", xlabel="agent steps")
-        axes[3].set(title="mean ||phi(s)||^2", xlabel="agent steps")
+        axes[3].set(title="mean ||phi(s)||^2 (log scale)", xlabel="agent steps", yscale="log")
         axes[0].legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(out / f"curves_{task}.png", dpi=90)
