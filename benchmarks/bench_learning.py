@@ -358,7 +358,7 @@ def over_training_table(task_runs: list[dict], methods: list[str], final: dict[s
     return [*lines, ""]
 
 
-def logged_median(values, axis=None, q: float = 50):
+def logged_percentile(values, q: float = 50, axis=None):
     """The q-th percentile over the runs that logged a diagnostic (a run older than it reads NaN); NaN
     where none did."""
     with warnings.catch_warnings():  # an all-NaN slice is NaN, as it should be
@@ -399,10 +399,10 @@ def report(out: Path) -> None:
         ]
         for m in methods:
             ends = [r["curve"][-1] for r in task_runs if r["method"] == m]
-            rank = logged_median([e.get("effective_rank", np.nan) for e in ends])
-            cos = logged_median([e.get("mean_cosine", np.nan) for e in ends])
-            std = logged_median([e.get("dimension_std", np.nan) for e in ends])
-            norm2 = logged_median([e.get("squared_norm", np.nan) for e in ends])
+            rank = logged_percentile([e.get("effective_rank", np.nan) for e in ends])
+            cos = logged_percentile([e.get("mean_cosine", np.nan) for e in ends])
+            std = logged_percentile([e.get("dimension_std", np.nan) for e in ends])
+            norm2 = logged_percentile([e.get("squared_norm", np.nan) for e in ends])
             lines.append(
                 f"| {m} | {score_cells(m, scores, points, intervals)} | {rank:.1f} | {cos:.2f} | {std:.2f} "
                 f"| {norm2:.1f} |"
@@ -418,11 +418,11 @@ def report(out: Path) -> None:
             for ax, key in zip(axes, ("return", "effective_rank", "mean_cosine", "squared_norm")):
                 values = np.array([[p.get(key, np.nan) for p in c][: len(steps)] for c in curves])
                 colour_m = cmap(colour % cmap.N)
-                ax.plot(steps, logged_median(values, 0), label=m, color=colour_m)
+                ax.plot(steps, logged_percentile(values, 50, 0), label=m, color=colour_m)
                 ax.fill_between(
                     steps,
-                    logged_median(values, 0, q=25),
-                    logged_median(values, 0, q=75),
+                    logged_percentile(values, 25, 0),
+                    logged_percentile(values, 75, 0),
                     alpha=0.15,
                     color=colour_m,
                 )
