@@ -71,18 +71,32 @@ def saved_models_parser(description: str | None) -> argparse.ArgumentParser:
     return parser
 
 
+def method_folder(path: Path | str) -> Path:
+    """``runs/<task>/<label>/`` of a model a grid saved: ``seed<k>.zip`` there, or a ``--trace`` model in
+    ``seed<k>_trace/``."""
+    folder = Path(path).parent
+    return folder.parent if folder.name.endswith("_trace") else folder
+
+
+def saved_model_name(path: Path | str) -> str:
+    """``"<label> seed<k>"``, or ``"<label> seed<k>_trace/step<n>"`` for a ``--trace`` model."""
+    path = Path(path)
+    folder = method_folder(path)
+    return f"{folder.name} {path.relative_to(folder).with_suffix('')}"
+
+
 def load_saved_model(path: Path | str, label: str | None = None):
-    """A model a grid saved (``runs/<task>/<label>/seed<k>.zip``), loaded on the CPU with its method's
-    class; ``label`` defaults to the zip's folder, the method's label in the grid."""
+    """A model a grid saved (see ``method_folder``), loaded on the CPU with its method's class; ``label``
+    defaults to the method's folder, its label in the grid."""
     from sb3_rap.experiments.methods import method_class
 
-    label = label or Path(path).parent.name
+    label = label or method_folder(path).name
     return method_class(method_spec(label)[0]).load(path, device="cpu")
 
 
 def task_of(path: Path | str) -> str:
     """The env id of a model a grid saved: the folder above its method's (``runs/<task>/<label>/``)."""
-    return Path(path).parents[1].name
+    return method_folder(path).parent.name
 
 
 def method_spec(label: str) -> tuple[str, dict]:
@@ -162,6 +176,10 @@ def run_one(job: dict) -> dict:
     env = gym.make(job["task"], **job.get("env_kwargs", {}))
     eval_env = gym.make(job["task"], **{**job.get("env_kwargs", {}), **job.get("eval_env_kwargs", {})})
     model = make_model(job["method"], env, job["seed"], job["kwargs"])
+    if job.get("trace"):  # SB3's training log beside the run, for probes over a run (numerics unchanged)
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(out.with_suffix("")) + "_trace", ["csv"]))
     curve: list[dict] = []
 
     class Evaluate(BaseCallback):
@@ -180,10 +198,12 @@ def run_one(job: dict) -> dict:
                     if getattr(objective, "units", None) is not None:
                         point["norm_unit"] = float(objective.units.units()[0])  # RAP's fitted c
                 curve.append(point)
+                if job.get("trace"):
+                    model.save(f"{out.with_suffix('')}_trace/step{self.num_timesteps}.zip")
             return True
 
     start = time.time()
-    model.learn(job["steps"], callback=Evaluate())
+    model.learn(job["steps"], callback=Evaluate(), log_interval=1 if job.get("trace") else 4)
     result = {
         **{k: job[k] for k in ("task", "method", "seed", "steps")},
         "curve": curve,
@@ -272,6 +292,7 @@ def run_grid(
                             eval_env_kwargs=eval_env_kwargs,
                             path=str(path),
                             save_model=bool(eval_env_kwargs),  # pixels: the t-SNE and the probes
+                            trace=args.trace,
                         )
                     )
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
@@ -486,6 +507,11 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--set", nargs="*", default=[], help="key=value overrides for every method")
+    parser.add_argument(
+        "--trace",
+        action="store_true",
+        help="also write SB3's training log (<run>_trace/progress.csv) and the model at every evaluation",
+    )
     args = parser.parse_args()
     if args.what == "report":
         report(Path(args.out))

@@ -6,7 +6,10 @@ Loads models a ``bench_learning.py pixels`` grid saved (``seed<k>.zip``) and a r
 model prints, on those states: how often its critic's clipped double Q rates the reference's action above
 its own actor's, the mean of that difference, the mean gap between the two actions, and the Spearman
 correlation of its Q of the reference's action with the reference's discounted return-to-go over the first
-half of each episode (the second half's is cut short by the time limit). A critic that prefers the
+half of each episode (the second half's is cut short by the time limit); then the mean over those states of
+the range of its Q over 9 actions spread evenly over the action space (a critic flat in the action gives
+its actor no direction) and the mean ``||z||^2`` of its embedding. Models saved by ``--trace`` (in
+``seed<k>_trace/``) are read too. A critic that prefers the
 reference's actions while its actor does not take them places a failure in the actor; one that does not,
 in the critic (docs/learning.md section 1u).
 
@@ -23,7 +26,7 @@ import torch as th
 from scipy.stats import spearmanr
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
+from bench_learning import PIXEL_ENV, load_saved_model, saved_model_name, saved_models_parser, task_of
 
 
 def reference_episodes(model, task: str, episodes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -61,10 +64,13 @@ def critic_row(model, observations: np.ndarray, reference_actions: np.ndarray, r
             return policy.min_q(model.critic, z, scaled).squeeze(1).numpy()
 
         q_reference, q_own = q(reference_actions), q(own_actions)
+        grid = [np.full_like(reference_actions, a) for a in np.linspace(-1, 1, 9)]  # in [low, high] units
+        q_grid = np.stack([q(policy.unscale_action(a)) for a in grid])
     gap = q_reference - q_own
     return (
         f"| {(gap > 0).mean():.2f} | {gap.mean():.2f} | {np.abs(reference_actions - own_actions).mean():.2f} "
-        f"| {spearmanr(q_reference, returns).statistic:.2f} |"
+        f"| {spearmanr(q_reference, returns).statistic:.2f} | {np.ptp(q_grid, axis=0).mean():.2f} "
+        f"| {z.pow(2).sum(1).mean():.0f} |"
     )
 
 
@@ -79,12 +85,12 @@ def main() -> None:
     print(f"reference: {args.reference.parent.name} {args.reference.stem}, {len(observations)} states\n")
     print(
         "| model | Q prefers the reference's action | mean Q(ref) - Q(own) | mean abs action gap "
-        "| Spearman of Q(ref) with the return-to-go |"
+        "| Spearman of Q(ref) with the return-to-go | Q's range over actions | ||z||^2 |"
     )
-    print("| --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for path in args.models:
         model = load_saved_model(path)
-        print(f"| {path.parent.name} {path.stem} " + critic_row(model, observations, actions, returns))
+        print(f"| {saved_model_name(path)} " + critic_row(model, observations, actions, returns))
 
 
 if __name__ == "__main__":
