@@ -91,8 +91,42 @@ def test_rap_loss_scaled_square_hand_values():
     assert d.grad.tolist() == pytest.approx([-1.0, 0.0])
 
 
+def test_rap_loss_operator_square_hand_values():
+    # x = d - 0.9 d_next = 0.1, -0.4, 2.1; targets (r_i - r_j)^2 - 2 sigma^2 = 1 - 2, 0.25 - 2, 4 - 2 = -1, -1.75, 2
+    # m = 4.75 / 3; scale_k = sqrt(4 (x_k^2 + m)) = 2.5246, 2.6407, 4.8963; x|x| = 0.01, -0.16, 4.41
+    # scaled_square: ((1.01 / 2.5246)^2 + (1.59 / 2.6407)^2 + (2.41 / 4.8963)^2) / 3 = 0.25496
+    # operator_square: the pair at x < 0 has its target floored at 0: (0.16 / 2.6407)^2 replaces the middle term
+    d, d_next = torch.tensor([1.0, 0.5, 3.0]), torch.ones(3)
+    r_i, r_j, s = torch.zeros(3), torch.tensor([1.0, 0.5, 2.0]), torch.ones(3)
+    assert rap_loss(d, d_next, r_i, r_j, s, s, 0.9, form="scaled_square").item() == pytest.approx(
+        0.25496, abs=1e-5
+    )
+    assert rap_loss(d, d_next, r_i, r_j, s, s, 0.9, form="operator_square").item() == pytest.approx(
+        0.13533, abs=1e-5
+    )
+
+
+def test_rap_loss_where_the_mean_target_is_negative_only_operator_square_stays_at_d_ge_gamma_d_next():
+    # one pair, two draws: r_i - r_j = 1 and 0, sigma_i = sigma_j = 1 -> targets -1 and -2, mean -1.5 (variances
+    # larger than the rewards' noise); d_next = 0, so x = d. Both draws share x and so the scale: the
+    # gradient is 2|x| sum_k (x|x| - t_k) / scale, 0 for scaled_square at x|x| = -1.5, x = -sqrt(1.5).
+    # operator_square floors both targets at 0 there, so descent raises x; above 0 it lowers x back to 0.
+    r_i, r_j, s = torch.tensor([1.0, 0.0]), torch.zeros(2), torch.ones(2)
+
+    def slope(x, form):
+        d = torch.full((2,), x, requires_grad=True)
+        rap_loss(d, torch.zeros(2), r_i, r_j, s, s, 0.5, form=form).backward()
+        return d.grad.sum().item()
+
+    assert slope(-(1.5**0.5), "scaled_square") == pytest.approx(0.0, abs=1e-6)
+    assert slope(-(1.5**0.5), "operator_square") < -0.1  # descent: x goes up
+    assert slope(0.3, "operator_square") > 0.01  # descent: x goes down, to 0
+    assert slope(0.3, "scaled_square") == pytest.approx(slope(0.3, "operator_square"))  # the same on x >= 0
+
+
 @pytest.mark.parametrize(
-    ("form", "minimiser", "other"), [("scaled_square", 1.0, 1.25**0.5), ("root", 1.25**0.5, 1.0)]
+    ("form", "minimiser", "other"),
+    [("scaled_square", 1.0, 1.25**0.5), ("operator_square", 1.0, 1.25**0.5), ("root", 1.25**0.5, 1.0)],
 )
 def test_rap_loss_minimiser_over_reward_noise(form, minimiser, other):
     # one pair, two noise draws: r_i - r_j = 3 and 1, sigma_i = sigma_j = sqrt(2) -> targets 9 - 4 = 5 and

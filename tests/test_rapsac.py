@@ -316,7 +316,7 @@ def test_callbacks_progress_bar_and_evaluate_policy(tmp_path):
     assert math.isfinite(mean) and math.isfinite(std)
 
 
-@pytest.mark.parametrize("rap_form", ["root", "scaled_square"])
+@pytest.mark.parametrize("rap_form", ["root", "scaled_square", "operator_square"])
 @pytest.mark.parametrize("mixed_precision", [False, True])
 def test_learning_step_is_finite_in_fp32_and_bf16(mixed_precision, rap_form):
     model = tiny_rapsac(mixed_precision=mixed_precision, rap_form=rap_form)

@@ -123,9 +123,11 @@ class RAPSAC(MetricSAC):
     :param rap_huber: smooth-L1 RAP loss instead of squared (preset)
     :param rap_form: what the RAP loss fits, with ``x = d - gamma d'``: "square" (Eq. 15, ``x^2`` to the
         reward-corrected target), "signed_square" (``x |x|``), "root" (``x`` to the target's square root,
-        the operator's root of Eq. 15 with a gradient linear in ``x``) or "scaled_square" (``x |x|`` with a
-        Gauss-Newton scale: Eq. 15's minimiser over reward noise and a gradient linear in ``x``) (preset);
-        docs/learning.md 1h, 1i, 5
+        the operator's root of Eq. 15 with a gradient linear in ``x``), "scaled_square" (``x |x|`` with a
+        Gauss-Newton scale: Eq. 15's minimiser over reward noise where the mean target is >= 0, and a
+        gradient linear in ``x``) (preset) or "operator_square" (the same, with the target of a pair at
+        ``x < 0`` floored at 0: no pull below ``d = gamma d'`` where the variances exceed the reward
+        gaps); docs/learning.md 1h, 1i, 1w, 5
     :param reward_sigma_bounds: (min, max) of the reward-head std (preset)
     :param dynamics_sigma_bounds: (min, max) of the dynamics-head std
     :param residual_dynamics: the dynamics head predicts the change of the embedding,

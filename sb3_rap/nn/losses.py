@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-RAP_FORMS = ("square", "signed_square", "root", "scaled_square")
+RAP_FORMS = ("square", "signed_square", "root", "scaled_square", "operator_square")
 
 
 def gaussian_nll(target: Tensor, mu: Tensor, sigma: Tensor) -> Tensor:
@@ -65,7 +66,12 @@ def rap_loss(
     ``form="scaled_square"`` fits ``x |x|`` to the target, each pair's squared error divided by
     ``4 (x^2 + m)`` without gradient (``m`` the batch mean of ``|target|``): a Gauss-Newton step on
     ``x |x| = E target``, whose minimiser over the noise is Eq. 12's ``|E r_i - E r_j|``, with a gradient
-    about ``2 (x - sqrt(target))`` near it and linear in ``x`` far from it.
+    about ``2 (x - sqrt(target))`` near it and linear in ``x`` far from it. Where the mean target is
+    negative (variances that overestimate the rewards' noise, e.g. a reward head's own error), its
+    minimiser is ``x = -sqrt(-E target)``: ``d < gamma d'``, a contraction Eq. 12 never asks for.
+    ``form="operator_square"`` is ``scaled_square`` with the target of a pair at ``x < 0`` floored at 0:
+    on ``x >= 0`` the same loss, and below 0 a pull back to 0 or above, so its minimiser over the noise is
+    Eq. 15's own on the operator's side, ``x = sqrt(max(E target, 0))``.
 
     :param d: embedding distance d(phi(s_i), phi(s_j)) (carries the encoder gradient)
     :param d_next: distance of the expected next states; a target, detached here
@@ -76,8 +82,8 @@ def rap_loss(
     :param gamma: discount
     :param reward_correction: subtract the variances (Eq. 11); False is App. D.1's ablation
     :param huber: smooth-L1 instead of the square (the released code's choice)
-    :param form: "square" (Eq. 15), "signed_square", "root" or "scaled_square" (ours: the operator's
-        root only)
+    :param form: "square" (Eq. 15), "signed_square", "root", "scaled_square" or "operator_square" (ours:
+        the operator's root only)
     """
     if form not in RAP_FORMS:
         raise ValueError(f"form must be one of {RAP_FORMS}, got {form!r}")
@@ -86,9 +92,11 @@ def rap_loss(
     if form == "root":
         lhs, target = x, target.clamp_min(0).sqrt()
     else:
-        lhs = x * x.abs() if form in ("signed_square", "scaled_square") else x.pow(2)
-    if form == "scaled_square":  # the same scale for every noise draw of a pair: E target is kept
+        lhs = x * x.abs() if form != "square" else x.pow(2)
+    if form in ("scaled_square", "operator_square"):  # the same scale for every noise draw: E target is kept
         scale = (4 * (x.detach().pow(2) + target.abs().mean())).clamp_min(1e-12).sqrt()
+        if form == "operator_square":  # below the operator's side, back to x = 0 at least
+            target = torch.where(x.detach() < 0, target.clamp_min(0), target)
         lhs, target = lhs / scale, target / scale
     if huber:
         return F.smooth_l1_loss(lhs, target)
