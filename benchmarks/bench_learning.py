@@ -151,6 +151,14 @@ def evaluate(model, env, episodes: int, seed: int) -> float:
     return float(np.mean(returns))
 
 
+def embed(model, observations: np.ndarray):
+    """phi(s) of observations as the env gives them (a batch), without gradient, as float32."""
+    import torch as th
+
+    with th.no_grad():
+        return model.policy.embed(model.policy.obs_to_tensor(observations)[0]).float()
+
+
 def embeddings(model, batch_size: int = 256):
     """phi(s) of a replay batch: the metric methods' encoder output, SB3 SAC's critic features."""
     import torch as th
@@ -176,10 +184,11 @@ def run_one(job: dict) -> dict:
     env = gym.make(job["task"], **job.get("env_kwargs", {}))
     eval_env = gym.make(job["task"], **{**job.get("env_kwargs", {}), **job.get("eval_env_kwargs", {})})
     model = make_model(job["method"], env, job["seed"], job["kwargs"])
-    if job.get("trace"):  # SB3's training log beside the run, for probes over a run (numerics unchanged)
+    trace = Path(f"{out.with_suffix('')}_trace") if job.get("trace") else None
+    if trace:  # SB3's training log beside the run, for probes over a run (numerics unchanged)
         from stable_baselines3.common.logger import configure
 
-        model.set_logger(configure(str(out.with_suffix("")) + "_trace", ["csv"]))
+        model.set_logger(configure(str(trace), ["csv"]))
     curve: list[dict] = []
 
     class Evaluate(BaseCallback):
@@ -198,12 +207,12 @@ def run_one(job: dict) -> dict:
                     if getattr(objective, "units", None) is not None:
                         point["norm_unit"] = float(objective.units.units()[0])  # RAP's fitted c
                 curve.append(point)
-                if job.get("trace"):
-                    model.save(f"{out.with_suffix('')}_trace/step{self.num_timesteps}.zip")
+                if trace:
+                    model.save(trace / f"step{self.num_timesteps}.zip")
             return True
 
     start = time.time()
-    model.learn(job["steps"], callback=Evaluate(), log_interval=1 if job.get("trace") else 4)
+    model.learn(job["steps"], callback=Evaluate(), log_interval=1 if trace else 4)
     result = {
         **{k: job[k] for k in ("task", "method", "seed", "steps")},
         "curve": curve,

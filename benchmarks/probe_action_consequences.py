@@ -23,7 +23,7 @@ import numpy as np
 import torch as th
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model, saved_model_name, saved_models_parser, task_of
+from bench_learning import PIXEL_ENV, embed, load_saved_model, saved_model_name, saved_models_parser, task_of
 
 
 def torque_pairs(
@@ -58,10 +58,7 @@ def main() -> None:
     print("| --- | --- | --- | --- |")
     for path in args.models:
         model = load_saved_model(path)
-        with th.no_grad():
-            z_low, z_high, z = (
-                model.policy.embed(model.policy.obs_to_tensor(o)[0]).float() for o in (low, high, states)
-            )
+        z_low, z_high, z = (embed(model, o) for o in (low, high, states))
         torque = (z_low - z_high).norm(dim=1).mean().item()
         spread = (z - z[pairs]).norm(dim=1).mean().item()
         print(

@@ -26,7 +26,7 @@ import torch as th
 from scipy.stats import spearmanr
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model, saved_model_name, saved_models_parser, task_of
+from bench_learning import PIXEL_ENV, embed, load_saved_model, saved_model_name, saved_models_parser, task_of
 
 
 def reference_episodes(model, task: str, episodes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -57,7 +57,7 @@ def critic_row(model, observations: np.ndarray, reference_actions: np.ndarray, r
     policy = model.policy
     with th.no_grad():
         own_actions = np.array([model.predict(obs, deterministic=True)[0] for obs in observations])
-        z = policy.embed(policy.obs_to_tensor(observations)[0]).float()
+        z = embed(model, observations)
 
         def q(actions: np.ndarray) -> np.ndarray:
             scaled = th.as_tensor(policy.scale_action(actions), dtype=th.float32)
@@ -82,7 +82,7 @@ def main() -> None:
     th.set_num_threads(1)
     reference = load_saved_model(args.reference)
     observations, actions, returns = reference_episodes(reference, task_of(args.reference), args.episodes)
-    print(f"reference: {args.reference.parent.name} {args.reference.stem}, {len(observations)} states\n")
+    print(f"reference: {saved_model_name(args.reference)}, {len(observations)} states\n")
     print(
         "| model | Q prefers the reference's action | mean Q(ref) - Q(own) | mean abs action gap "
         "| Spearman of Q(ref) with the return-to-go | Q's range over actions | ||z||^2 |"

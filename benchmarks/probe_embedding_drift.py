@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch as th
 
-from bench_learning import load_saved_model, saved_models_parser, task_of
+from bench_learning import embed, load_saved_model, saved_models_parser, task_of
 from probe_critic import reference_episodes
 
 
@@ -28,11 +28,7 @@ def main() -> None:
     observations = reference_episodes(load_saved_model(args.reference), task_of(args.reference), 5)[0]
     for folder in args.models:
         checkpoints = sorted(folder.glob("step*.zip"), key=lambda p: int(p.stem[4:]))
-        embeddings = []
-        for path in checkpoints:
-            model = load_saved_model(path)
-            with th.no_grad():
-                embeddings.append(model.policy.embed(model.policy.obs_to_tensor(observations)[0]).float())
+        embeddings = [embed(load_saved_model(path), observations) for path in checkpoints]
         moves = []
         for (a, b), path in zip(pairwise(embeddings), checkpoints[1:]):
             move = ((b - a).norm(dim=1) / a.norm(dim=1)).mean().item()
