@@ -309,6 +309,7 @@ ALGORITHM_RULES: dict[str, Rule] = {
     "max_grad_norm": optional(Real(0.0, open_low=True, infinite=True)),
     "mixed_precision": Either((FLAG, OneOf(("auto",))), "True, False or 'auto'"),
     "weight_init": OneOf(WEIGHT_INITS),
+    "objective_trains_norm_affine": FLAG,
     "stats_window_size": POSITIVE_INT,
     "tensorboard_log": optional(PATH),
     "policy_kwargs": optional(MAPPING),

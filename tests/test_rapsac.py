@@ -192,6 +192,25 @@ def test_rap_loss_changes_encoder_and_heads():
     assert changed(heads_before, model.objective)
 
 
+@pytest.mark.parametrize("trains_norm_affine", [True, False])
+def test_objective_reaches_the_layernorm_affine_only_when_asked(trains_norm_affine):
+    """objective_trains_norm_affine=False: the objective sees the same z, and its gradient reaches the
+    encoder's Linear but not the final LayerNorm's gain and bias; the critic's still does."""
+    model = tiny_rapsac(objective_trains_norm_affine=trains_norm_affine)
+    model.learn(40)
+    data = model.replay_buffer.sample(16)
+    trunk, z, critic_loss, aux_loss = model._losses(data, torch.tensor(0.1), defaultdict(list))
+    linear, norm = model.policy.encoder.head
+    torch.testing.assert_close(model.policy.encoder.head_fixed_norm_affine(trunk), z, rtol=0, atol=0)
+    aux = torch.autograd.grad(
+        aux_loss, [linear.weight, norm.weight, norm.bias], allow_unused=True, retain_graph=True
+    )
+    assert aux[0] is not None and aux[0].abs().sum() > 0
+    assert all((g is not None and g.abs().sum() > 0) == trains_norm_affine for g in aux[1:])
+    critic = torch.autograd.grad(critic_loss, [norm.weight, norm.bias])
+    assert all(g.abs().sum() > 0 for g in critic)
+
+
 def test_critic_and_rap_losses_step_the_encoder_with_separate_adams():
     """Algorithm 1 steps 3 and 8: the encoder is in the critic's optimiser and in the objective's,
     each with its own Adam moments, and both moments are filled by one gradient step."""
@@ -445,6 +464,8 @@ def test_tied_actor_needs_a_trunk_encoder_and_shared_takes_any():
     model = tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"})
     model.learn(40)
     assert model.policy.actor.features_extractor is model.policy.encoder
+    with pytest.raises(ValueError, match="objective_trains_norm_affine=False needs .*FlatEncoder"):
+        tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"}, objective_trains_norm_affine=False)
 
 
 @pytest.mark.parametrize(("initial_updates", "expected"), [(-1, 32), (0, 1), (5, 5), (100, 100)])

@@ -26,6 +26,7 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_rap.algos.policies import BoundedActor, MetricCnnPolicy, MetricMlpPolicy, MetricSACPolicy
 from sb3_rap.buffers import FrameStackReplayBuffer
+from sb3_rap.nn.encoders import TrunkEncoder
 from sb3_rap.nn.init import initialise
 from sb3_rap.nn.precision import uses_bf16
 from sb3_rap.objectives.base import AuxiliaryObjective, MetricBatch
@@ -97,6 +98,9 @@ class MetricSAC(SAC):
         reached (at least ``gradient_steps``): 0 (default) gives SB3's ``gradient_steps`` alone; -1 is
         the released code's start, as many as ``learning_starts`` at once (on the pixel Pendulum it made
         RAP and PixelSAC end lower: docs/learning.md 1e)
+    :param objective_trains_norm_affine: the auxiliary loss's gradient reaches the gain and bias of the
+        encoder's final LayerNorm (default, as in the paper and the released code); False: only the critic
+        trains them, and the auxiliary loss trains the rest of the encoder (docs/learning.md 1x)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: policy keyword arguments
@@ -148,6 +152,7 @@ class MetricSAC(SAC):
         mixed_precision: bool | str = False,
         weight_init: str = "orthogonal",
         initial_updates: int = 0,
+        objective_trains_norm_affine: bool = True,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -200,6 +205,7 @@ class MetricSAC(SAC):
         self.mixed_precision = mixed_precision
         self.weight_init = weight_init
         self.initial_updates = initial_updates
+        self.objective_trains_norm_affine = objective_trains_norm_affine
         self.objective = None
         self.objective_optimizer = None
         if _init_setup_model:
@@ -211,6 +217,12 @@ class MetricSAC(SAC):
             self.replay_buffer_class = FrameStackReplayBuffer
         super()._setup_model()
         initialise(self.policy, self.weight_init)
+        if not self.objective_trains_norm_affine and not isinstance(self.policy.encoder, TrunkEncoder):
+            raise ValueError(
+                f"objective_trains_norm_affine=False needs an encoder with a Linear -> LayerNorm head "
+                f"(PixelEncoder, VectorEncoder), got {type(self.policy.encoder).__name__}. Keep the default "
+                f"(True) with a features extractor of your own."
+            )
         # the targets start as copies of the re-initialised online networks (encoder included)
         self.policy.critic_target.load_state_dict(self.policy.critic.state_dict())
         if self.ent_coef_optimizer is not None:
@@ -412,7 +424,7 @@ class MetricSAC(SAC):
         if self.objective is None:
             return trunk, z, critic_loss, None
         batch = MetricBatch(
-            z=z,
+            z=z if self.objective_trains_norm_affine else self._z_fixed_norm_affine(trunk),
             z_next=z_next_all[:batch_size],
             z_target=z_target,
             actions=data.actions,
@@ -424,6 +436,10 @@ class MetricSAC(SAC):
         for key, value in aux_logs.items():
             logs[key].append(value)
         return trunk, z, critic_loss, aux_loss
+
+    def _z_fixed_norm_affine(self, trunk: th.Tensor) -> th.Tensor:
+        assert isinstance(self.policy.encoder, TrunkEncoder)  # _setup_model checked
+        return self.policy.encoder.head_fixed_norm_affine(trunk)
 
     def _augmented(self, observations: th.Tensor) -> th.Tensor:
         if self.n_augmentations == 1:

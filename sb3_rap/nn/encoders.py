@@ -9,6 +9,7 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import torch
+import torch.nn.functional as F
 from stable_baselines3.common.preprocessing import get_flattened_obs_dim, is_image_space
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
@@ -31,6 +32,14 @@ class TrunkEncoder(BaseFeaturesExtractor):
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         return self.head(self.trunk(observations))
+
+    def head_fixed_norm_affine(self, trunk: torch.Tensor) -> torch.Tensor:
+        """``head(trunk)``, the same values, with the final LayerNorm's gain and bias taken as constants:
+        a loss on it trains the Linear and the trunk, not the LayerNorm's affine parameters."""
+        linear, norm = self.head
+        return F.layer_norm(
+            linear(trunk), norm.normalized_shape, norm.weight.detach(), norm.bias.detach(), norm.eps
+        )
 
 
 class PixelEncoder(TrunkEncoder):
