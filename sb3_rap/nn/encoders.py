@@ -25,7 +25,7 @@ class TrunkEncoder(BaseFeaturesExtractor):
     """An encoder in two parts: ``trunk`` (conv layers or hidden layers) then ``head`` (Linear -> n ->
     LayerNorm), so that the actor can put its own head on the same trunk (``TiedActorEncoder``)."""
 
-    head: nn.Module
+    head: nn.Sequential
 
     def trunk(self, observations: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
@@ -36,7 +36,8 @@ class TrunkEncoder(BaseFeaturesExtractor):
     def head_fixed_norm_affine(self, trunk: torch.Tensor) -> torch.Tensor:
         """``head(trunk)``, the same values, with the final LayerNorm's gain and bias taken as constants:
         a loss on it trains the Linear and the trunk, not the LayerNorm's affine parameters."""
-        linear, norm = self.head
+        linear, norm = self.head[0], self.head[1]
+        assert isinstance(norm, nn.LayerNorm)  # both encoders' heads are Linear -> LayerNorm
         return F.layer_norm(
             linear(trunk), norm.normalized_shape, norm.weight.detach(), norm.bias.detach(), norm.eps
         )
