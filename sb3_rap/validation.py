@@ -310,6 +310,7 @@ ALGORITHM_RULES: dict[str, Rule] = {
     "mixed_precision": Either((FLAG, OneOf(("auto",))), "True, False or 'auto'"),
     "weight_init": OneOf(WEIGHT_INITS),
     "objective_trains_norm_affine": FLAG,
+    "objective_trains_trunk": FLAG,
     "stats_window_size": POSITIVE_INT,
     "tensorboard_log": optional(PATH),
     "policy_kwargs": optional(MAPPING),

@@ -211,6 +211,25 @@ def test_objective_reaches_the_layernorm_affine_only_when_asked(trains_norm_affi
     assert all(g.abs().sum() > 0 for g in critic)
 
 
+@pytest.mark.parametrize("aux_update", ["joint", "separate"])
+def test_objective_reaches_the_trunk_only_when_asked(aux_update):
+    """objective_trains_trunk=False: the objective sees the same z, and its gradient reaches the
+    encoder's head (Linear and LayerNorm) but not the trunk; the critic's still reaches the trunk, and
+    Algorithm 1's separate step hands the objective's optimiser no gradient for the trunk."""
+    model = tiny_rapsac(objective_trains_trunk=False, aux_update=aux_update)
+    model.learn(40)
+    data = model.replay_buffer.sample(16)
+    trunk, z, critic_loss, aux_loss = model._losses(data, torch.tensor(0.1), defaultdict(list))
+    torch.testing.assert_close(model.policy.encoder.head(trunk), z, rtol=0, atol=0)
+    head = list(model.policy.encoder.head.parameters())
+    trunk_params = [p for p in model.policy.encoder.parameters() if all(p is not h for h in head)]
+    aux = torch.autograd.grad(aux_loss, head + trunk_params, allow_unused=True, retain_graph=True)
+    assert all(g is not None and g.abs().sum() > 0 for g in aux[: len(head)])
+    assert all(g is None for g in aux[len(head) :])
+    critic = torch.autograd.grad(critic_loss, trunk_params)
+    assert all(g.abs().sum() > 0 for g in critic)
+
+
 def test_critic_and_rap_losses_step_the_encoder_with_separate_adams():
     """Algorithm 1 steps 3 and 8: the encoder is in the critic's optimiser and in the objective's,
     each with its own Adam moments, and both moments are filled by one gradient step."""
@@ -464,8 +483,9 @@ def test_tied_actor_needs_a_trunk_encoder_and_shared_takes_any():
     model = tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"})
     model.learn(40)
     assert model.policy.actor.features_extractor is model.policy.encoder
-    with pytest.raises(ValueError, match="objective_trains_norm_affine=False needs .*FlatEncoder"):
-        tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"}, objective_trains_norm_affine=False)
+    for flag in ("objective_trains_norm_affine", "objective_trains_trunk"):
+        with pytest.raises(ValueError, match=f"{flag}=False needs .*FlatEncoder"):
+            tiny_rapsac(policy_kwargs={**kwargs, "actor_encoder": "shared"}, **{flag: False})
 
 
 @pytest.mark.parametrize(("initial_updates", "expected"), [(-1, 32), (0, 1), (5, 5), (100, 100)])

@@ -101,6 +101,9 @@ class MetricSAC(SAC):
     :param objective_trains_norm_affine: the auxiliary loss's gradient reaches the gain and bias of the
         encoder's final LayerNorm (default, as in the paper and the released code); False: only the critic
         trains them, and the auxiliary loss trains the rest of the encoder (docs/learning.md 1x)
+    :param objective_trains_trunk: the auxiliary loss's gradient reaches the encoder's trunk (the conv
+        layers; default, as in the paper and the released code); False: only the critic trains the trunk,
+        and the auxiliary loss trains the head (Linear -> LayerNorm) over it (docs/learning.md 1y)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: policy keyword arguments
@@ -153,6 +156,7 @@ class MetricSAC(SAC):
         weight_init: str = "orthogonal",
         initial_updates: int = 0,
         objective_trains_norm_affine: bool = True,
+        objective_trains_trunk: bool = True,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -206,6 +210,7 @@ class MetricSAC(SAC):
         self.weight_init = weight_init
         self.initial_updates = initial_updates
         self.objective_trains_norm_affine = objective_trains_norm_affine
+        self.objective_trains_trunk = objective_trains_trunk
         self.objective = None
         self.objective_optimizer = None
         if _init_setup_model:
@@ -217,12 +222,13 @@ class MetricSAC(SAC):
             self.replay_buffer_class = FrameStackReplayBuffer
         super()._setup_model()
         initialise(self.policy, self.weight_init)
-        if not self.objective_trains_norm_affine and not isinstance(self.policy.encoder, TrunkEncoder):
-            raise ValueError(
-                f"objective_trains_norm_affine=False needs an encoder with a Linear -> LayerNorm head "
-                f"(PixelEncoder, VectorEncoder), got {type(self.policy.encoder).__name__}. Keep the default "
-                f"(True) with a features extractor of your own."
-            )
+        for flag in ("objective_trains_norm_affine", "objective_trains_trunk"):
+            if not getattr(self, flag) and not isinstance(self.policy.encoder, TrunkEncoder):
+                raise ValueError(
+                    f"{flag}=False needs an encoder with a trunk and a Linear -> LayerNorm head "
+                    f"(PixelEncoder, VectorEncoder), got {type(self.policy.encoder).__name__}. Keep the "
+                    f"default (True) with a features extractor of your own."
+                )
         # the targets start as copies of the re-initialised online networks (encoder included)
         self.policy.critic_target.load_state_dict(self.policy.critic.state_dict())
         if self.ent_coef_optimizer is not None:
@@ -424,7 +430,7 @@ class MetricSAC(SAC):
         if self.objective is None:
             return trunk, z, critic_loss, None
         batch = MetricBatch(
-            z=z if self.objective_trains_norm_affine else self._z_fixed_norm_affine(trunk),
+            z=self._objective_z(trunk, z),
             z_next=z_next_all[:batch_size],
             z_target=z_target,
             actions=data.actions,
@@ -437,9 +443,19 @@ class MetricSAC(SAC):
             logs[key].append(value)
         return trunk, z, critic_loss, aux_loss
 
-    def _z_fixed_norm_affine(self, trunk: th.Tensor) -> th.Tensor:
-        assert isinstance(self.policy.encoder, TrunkEncoder)  # _setup_model checked
-        return self.policy.encoder.head_fixed_norm_affine(trunk)
+    def _objective_z(self, trunk: th.Tensor, z: th.Tensor) -> th.Tensor:
+        """phi(s) for the auxiliary loss: z itself, or the same values with the parts of the encoder
+        that it must not train (objective_trains_trunk, objective_trains_norm_affine) as constants."""
+        if self.objective_trains_trunk and self.objective_trains_norm_affine:
+            return z
+        encoder = self.policy.encoder
+        assert isinstance(encoder, TrunkEncoder)  # _setup_model checked
+        trunk = trunk if self.objective_trains_trunk else trunk.detach()
+        return (
+            encoder.head(trunk)
+            if self.objective_trains_norm_affine
+            else encoder.head_fixed_norm_affine(trunk)
+        )
 
     def _augmented(self, observations: th.Tensor) -> th.Tensor:
         if self.n_augmentations == 1:
