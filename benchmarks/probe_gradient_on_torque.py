@@ -1,16 +1,20 @@
 """Probe: does one update's RAP gradient, or its TD gradient, squeeze what the torque does in phi?
 
 For each model (a ``bench_learning.py pixels`` grid's ``seed<k>.zip`` or a ``--trace`` checkpoint) it
-takes a batch of transitions that the model's own stochastic policy collects on the training footage
-(``--episodes`` episodes from seed 20000 on) and computes, at the model's parameters, the encoder's
-gradient of the critic's TD loss and of the objective's loss (the RAP term; the heads read z detached).
-On the torque pairs of ``probe_action_consequences.py`` (from each state along the reference's held-out
-episodes, one step with the torque -1 and one with +1) it measures ``log R``, R = mean torque pair
-distance / mean random pair distance, and prints the first-order change of ``log R`` that one step of the
-critic's Adam along each gradient makes (its learning rate over the square root of the saved
-optimiser's second moments; momentum left out), in units of 1e-4 per update, and the cosine between
-each gradient and the direction that raises ``log R``. A negative change squeezes the torque's
-consequences relative to the spread between states (docs/learning.md section 1y).
+takes batches of 128 of the model's own transitions (its stochastic policy on ``--episodes`` episodes of
+the training footage, seeds 20000 on) and computes, at the model's parameters, the encoder's gradient of
+the critic's TD loss and of the objective's loss (the RAP term; the heads read z detached). It gives the
+first-order change of the log mean distance of phi over three sets of pairs that one step of the saved
+critic Adam along each gradient would make (its learning rate over the square root of the saved second
+moments; momentum left out), in 1e-4 per update, mean [std] over the batches:
+
+- *torque* pairs (``probe_action_consequences.py``): from each state along the reference's held-out
+  episodes, one step with the torque -1 and one with +1;
+- *distractor* pairs (``probe_distractor_invariance.py``): the same agent state, the distractor moved;
+- *spread*: random pairs of the reference's states; and ``log R`` = log torque - log spread.
+
+A negative change of ``log R`` squeezes the torque's consequences relative to the spread between states.
+``--variants`` adds the RAP term with one of its parts changed (docs/learning.md section 1y).
 
     python benchmarks/probe_gradient_on_torque.py <seed15_trace/step*.zip ...> --reference <seed13.zip>
 """
@@ -29,6 +33,7 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, load_saved_model, saved_model_name, saved_models_parser, task_of
 from probe_action_consequences import torque_pairs
+from probe_distractor_invariance import paired_observations
 
 
 def own_transitions(model, task: str, episodes: int) -> ReplayBufferSamples:
@@ -58,10 +63,14 @@ def own_transitions(model, task: str, episodes: int) -> ReplayBufferSamples:
     return ReplayBufferSamples(tensor("obs"), tensor("act"), tensor("next"), tensor("done"), tensor("rew"))
 
 
-def log_distances(model, states: th.Tensor, low: th.Tensor, high: th.Tensor, pairs: np.ndarray) -> th.Tensor:
-    """[log mean ||phi(s'_-) - phi(s'_+)||, log mean ||phi(s) - phi(s_pair)||], with gradient."""
-    z_low, z_high, z = (model.policy.embed(o).float() for o in (low, high, states))
-    return th.stack([(z_low - z_high).norm(dim=1).mean().log(), (z - z[pairs]).norm(dim=1).mean().log()])
+def log_distances(model, pairs: list[tuple[th.Tensor, th.Tensor]]) -> th.Tensor:
+    """log mean ||phi(x) - phi(y)|| over each set of pairs (x, y), with gradient."""
+    return th.stack(
+        [
+            (model.policy.embed(x).float() - model.policy.embed(y).float()).norm(dim=1).mean().log()
+            for x, y in pairs
+        ]
+    )
 
 
 def adam_scale(model, params: list[th.nn.Parameter]) -> list[th.Tensor]:
@@ -113,25 +122,30 @@ def main() -> None:
     args = parser.parse_args()
     th.set_num_threads(1)
     th.manual_seed(0)
-    states, low, high = torque_pairs(load_saved_model(args.reference), task_of(args.reference), 5, 50)
-    pairs = np.random.default_rng(0).permutation(len(states))
+    task = task_of(args.reference)
+    states, low, high = torque_pairs(load_saved_model(args.reference), task, 5, 50)
+    shuffled = states[np.random.default_rng(0).permutation(len(states))]
+    distractor = paired_observations(task, 8, 20)  # 160 pairs: the same state, another distractor
+    pair_sets = [(low, high), (distractor["base"], distractor["distractor"]), (states, shuffled)]
     print(f"{len(states)} torque pairs along {args.reference}; mean [std] over {args.batches} batches")
     print("(first-order change of each log distance by one Adam step along the gradient, in 1e-4)\n")
-    print("| model | log R | gradient | d log torque | d log spread | d log R | step / TD step |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print(
+        "| model | log R | gradient | d log torque | d log distractor | d log spread | d log R | step / TD step |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for path in args.models:
         model = load_saved_model(path)
         if model.objective is not None:
             model.objective.eval()  # the running units and moments stay as saved
-        observations = [model.policy.obs_to_tensor(o)[0] for o in (states, low, high)]
         params = list(model.policy.encoder.parameters())
-        distances = log_distances(model, *observations, pairs)
+        tensors = [tuple(model.policy.obs_to_tensor(o)[0] for o in pair) for pair in pair_sets]
+        distances = log_distances(model, tensors)
         ups = [th.autograd.grad(d, params, retain_graph=True) for d in distances]
         transitions = own_transitions(model, task_of(path), args.episodes)
         ent_coef = th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else th.tensor(0.0)
         scales = adam_scale(model, params)
         sources = ["TD"] + ([*VARIANTS] if args.variants else ["RAP"]) * (model.objective is not None)
-        changes, norms = np.zeros((len(sources), args.batches, 2)), np.zeros((len(sources), args.batches))
+        changes, norms = np.zeros((len(sources), args.batches, 3)), np.zeros((len(sources), args.batches))
         for b in range(args.batches):
             index = th.randint(len(transitions.rewards), (128,))
             data = ReplayBufferSamples(*(column[index] for column in transitions[:5]))
@@ -147,10 +161,10 @@ def main() -> None:
                 for j, up in enumerate(ups):  # first order: the change of each log distance
                     changes[i, b, j] = sum((u * s).sum() for u, s in zip(up, steps)).item() * 1e4
                 norms[i, b] = th.cat([s.flatten() for s in steps]).norm().item()
-        ratio = (distances[0] - distances[1]).item()
+        ratio = (distances[0] - distances[2]).item()
         for i, source in enumerate(sources):
-            torque, spread, both = changes[i, :, 0], changes[i, :, 1], changes[i, :, 0] - changes[i, :, 1]
-            cells = " | ".join(f"{v.mean():+.1f} [{v.std():.1f}]" for v in (torque, spread, both))
+            columns = (*changes[i].T, changes[i, :, 0] - changes[i, :, 2])
+            cells = " | ".join(f"{v.mean():+.1f} [{v.std():.1f}]" for v in columns)
             step = (norms[i] / norms[0]).mean()
             print(f"| {saved_model_name(path)} | {ratio:.3f} | {source} | {cells} | {step:.4f} |", flush=True)
 
