@@ -58,7 +58,7 @@ def own_transitions(model, task: str, episodes: int) -> ReplayBufferSamples:
 
     def tensor(key: str) -> th.Tensor:
         value = th.as_tensor(np.stack(columns[key]))
-        return value if value.dim() > 1 or key in ("obs", "next") else value[:, None]
+        return value if value.dim() > 1 else value[:, None]  # rewards and dones as columns
 
     return ReplayBufferSamples(tensor("obs"), tensor("act"), tensor("next"), tensor("done"), tensor("rew"))
 

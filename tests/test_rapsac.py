@@ -226,8 +226,11 @@ def test_objective_reaches_the_trunk_only_when_asked(aux_update):
     aux = torch.autograd.grad(aux_loss, head + trunk_params, allow_unused=True, retain_graph=True)
     assert all(g is not None and g.abs().sum() > 0 for g in aux[: len(head)])
     assert all(g is None for g in aux[len(head) :])
-    critic = torch.autograd.grad(critic_loss, trunk_params)
+    critic = torch.autograd.grad(critic_loss, trunk_params, retain_graph=True)
     assert all(g.abs().sum() > 0 for g in critic)
+    model._critic_and_objective_step(critic_loss, aux_loss)
+    if aux_update == "separate":  # the objective's step reads these grads after the critic's step
+        assert all(p.grad is None for p in trunk_params)
 
 
 def test_critic_and_rap_losses_step_the_encoder_with_separate_adams():
