@@ -3,6 +3,7 @@ median and IQM 95% intervals (rliable), learning curves and the collapse diagnos
 
     python benchmarks/bench_learning.py state --out results/bench_learning/state        # run (resumable)
     python benchmarks/bench_learning.py report --out results/bench_learning/state       # tables, figures
+    python benchmarks/bench_learning.py scores --scores "pixelsac: -501 -349" "rapsac: -503 -342"  # by hand
 
 A method is a name of METHODS, optionally with overrides: ``rapsac+residual_dynamics=False``.
 Each run writes ``<out>/runs/<task>/<method>/seed<k>.json`` when it ends (a pixel run also its model,
@@ -347,14 +348,40 @@ def score_cells(m: str, scores: dict[str, np.ndarray], points: dict, intervals: 
     return f"{per_seed} | {med:.1f} [{ml:.1f}, {mh:.1f}] | {iqm:.1f} [{il:.1f}, {ih:.1f}]"
 
 
+def improvement_cell(x: np.ndarray, y: np.ndarray) -> str:
+    """``P [95% CI]``: rliable's probability of improvement P(X > Y) of (runs x 1) scores."""
+    from sb3_rap.experiments.report import bootstrap_intervals, rliable_modules
+
+    p, ci = bootstrap_intervals({"x": [x, y]}, rliable_modules()[1].probability_of_improvement)
+    low, high = np.ravel(ci["x"])
+    return f"{np.ravel(p['x'])[0]:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def compare_scores(items: list[str]) -> list[str]:
+    """The tables' statistics for finals given by hand, ``"name: v1 v2 ..."`` (for example the per-seed
+    finals of docs/learning.md, from runs on other machines): per method median and IQM with 95%
+    intervals, and P(final > the first method's)."""
+    scores = {}
+    for item in items:
+        name, sep, values = item.partition(":")
+        if not sep or not values.split():
+            raise SystemExit(f"--scores wants 'name: v1 v2 ...', got {item!r}")
+        scores[name.strip()] = np.array([float(v) for v in values.split()])[:, None]
+    points, intervals = median_and_iqm(scores)
+    names = list(scores)
+    lines = ["| method | finals | median [95% CI] | IQM [95% CI] | P(final > " + names[0] + ") |"]
+    lines.append("| --- | --- | --- | --- | --- |")
+    for m in names:
+        p = "" if m == names[0] else improvement_cell(scores[m], scores[names[0]])
+        lines.append(f"| {m} | {score_cells(m, scores, points, intervals)} | {p} |")
+    return lines
+
+
 def over_training_table(task_runs: list[dict], methods: list[str], final: dict[str, np.ndarray]) -> list[str]:
     """The mean return over a run's evaluations (the area under its learning curve: how soon it learns),
     and rliable's probability of improvement P(X > Y) over PixelSAC (the same SAC without an objective)
     of the final and of the mean returns, each with a 95% bootstrap interval. A reading of the same runs,
     beside the final returns, never instead of them."""
-    from sb3_rap.experiments.report import bootstrap_intervals, rliable_modules
-
-    metrics = rliable_modules()[1]
     means = {
         m: np.array([np.mean([p["return"] for p in r["curve"]]) for r in task_runs if r["method"] == m])[
             :, None
@@ -380,10 +407,7 @@ def over_training_table(task_runs: list[dict], methods: list[str], final: dict[s
             if base is None or m == base:
                 cells.append("")
                 continue
-            pairs = {m: [frame[m], frame[base]]}
-            p, ci = bootstrap_intervals(pairs, metrics.probability_of_improvement)
-            low, high = np.ravel(ci[m])
-            cells.append(f"{np.ravel(p[m])[0]:.2f} [{low:.2f}, {high:.2f}]")
+            cells.append(improvement_cell(frame[m], frame[base]))
         lines.append(f"| {m} | {score_cells(m, means, points, intervals)} | {cells[0]} | {cells[1]} |")
     return [*lines, ""]
 
@@ -506,7 +530,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("what", choices=("state", "pixels", "report"))
+    parser.add_argument("what", choices=("state", "pixels", "report", "scores"))
     parser.add_argument("--out", default="results/bench_learning/state")
     parser.add_argument("--tasks", nargs="+", help=f"default: {STATE_TASKS} / {PIXEL_TASKS}")
     parser.add_argument("--methods", nargs="+", help=f"default: {STATE_METHODS} / {PIXEL_METHODS}")
@@ -521,7 +545,18 @@ def main() -> None:
         action="store_true",
         help="also write SB3's training log (<run>_trace/progress.csv) and the model at every evaluation",
     )
+    parser.add_argument(
+        "--scores",
+        nargs="+",
+        metavar="'NAME: V1 V2 ...'",
+        help="scores: finals by hand, the first the baseline",
+    )
     args = parser.parse_args()
+    if args.what == "scores":
+        if not args.scores:
+            parser.error("scores needs --scores 'name: v1 v2 ...' ...")
+        print("\n".join(compare_scores(args.scores)))
+        return
     if args.what == "report":
         report(Path(args.out))
         return
