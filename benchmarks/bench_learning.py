@@ -4,6 +4,7 @@ median and IQM 95% intervals (rliable), learning curves and the collapse diagnos
     python benchmarks/bench_learning.py state --out results/bench_learning/state        # run (resumable)
     python benchmarks/bench_learning.py report --out results/bench_learning/state       # tables, figures
     python benchmarks/bench_learning.py scores --scores "pixelsac: -501 -349" "rapsac: -503 -342"  # by hand
+        [--figure scores.png --references <out>/references.json --tasks <task>]  # their distributions
 
 A method is a name of METHODS, optionally with overrides: ``rapsac+residual_dynamics=False``.
 Each run writes ``<out>/runs/<task>/<method>/seed<k>.json`` when it ends (a pixel run also its model,
@@ -357,16 +358,22 @@ def improvement_cell(x: np.ndarray, y: np.ndarray) -> str:
     return f"{np.ravel(p['x'])[0]:.2f} [{low:.2f}, {high:.2f}]"
 
 
-def compare_scores(items: list[str]) -> list[str]:
-    """The tables' statistics for finals given by hand, ``"name: v1 v2 ..."`` (for example the per-seed
-    finals of docs/learning.md, from runs on other machines): per method median and IQM with 95%
-    intervals, and P(final > the first method's)."""
+def parse_scores(items: list[str]) -> dict[str, np.ndarray]:
+    """``["name: v1 v2 ...", ...]`` -> name -> (runs x 1) scores."""
     scores = {}
     for item in items:
         name, sep, values = item.partition(":")
         if not sep or not values.split():
             raise SystemExit(f"--scores wants 'name: v1 v2 ...', got {item!r}")
         scores[name.strip()] = np.array([float(v) for v in values.split()])[:, None]
+    return scores
+
+
+def compare_scores(items: list[str]) -> list[str]:
+    """The tables' statistics for finals given by hand, ``"name: v1 v2 ..."`` (for example the per-seed
+    finals of docs/learning.md, from runs on other machines): per method median and IQM with 95%
+    intervals, and P(final > the first method's)."""
+    scores = parse_scores(items)
     points, intervals = median_and_iqm(scores)
     names = list(scores)
     lines = ["| method | finals | median [95% CI] | IQM [95% CI] | P(final > " + names[0] + ") |"]
@@ -375,6 +382,54 @@ def compare_scores(items: list[str]) -> list[str]:
         p = "" if m == names[0] else improvement_cell(scores[m], scores[names[0]])
         lines.append(f"| {m} | {score_cells(m, scores, points, intervals)} | {p} |")
     return lines
+
+
+def score_distribution(scores: dict[str, np.ndarray], taus: np.ndarray) -> tuple[dict, dict]:
+    """rliable's score distribution (its performance profile over runs): for each method the fraction of
+    runs whose final return is above each tau, with 95% stratified-bootstrap intervals.
+
+    A pixel seed's final is a draw from a wide distribution (docs/learning.md section 1z), so where two
+    methods differ is in that distribution's shape (how many runs fail to learn), which a median hides."""
+    from sb3_rap.experiments.report import bootstrap_intervals, rliable_modules
+
+    library = rliable_modules()[0]
+    return bootstrap_intervals(scores, lambda x: library.score_distributions(x, taus))
+
+
+def score_distribution_figure(scores: dict[str, np.ndarray], ref: dict, path: Path, title: str) -> Path:
+    """The score distributions of :func:`score_distribution` as a figure, with the random policy's and
+    the best constant action's returns marked where given."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import plot_utils
+
+    values = np.concatenate([v.ravel() for v in scores.values()])
+    low = min(values.min(), *(ref.get(k, np.inf) for k in ("random", "best_constant")))
+    taus = np.linspace(low, values.max(), 101)
+    profiles, intervals = score_distribution(scores, taus)
+    label = {m: f"{m} ({len(v)} runs)" for m, v in scores.items()}
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    plot_utils.plot_performance_profiles(
+        {label[m]: profiles[m] for m in scores},
+        taus,
+        {label[m]: intervals[m] for m in scores},
+        ax=ax,
+        colors={label[m]: plt.cm.tab10(i % 10) for i, m in enumerate(scores)},
+        xlabel="final return (tau)",
+        ylabel="",
+    )
+    for key, style in (("random", ":"), ("best_constant", "--")):
+        if key in ref:
+            ax.axvline(ref[key], color="grey", ls=style, lw=1, label=key.replace("_", " "))
+    ax.legend(fontsize=8)
+    ax.set_ylabel("fraction of runs with final > tau (95% CI)", fontsize=9)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def over_training_table(task_runs: list[dict], methods: list[str], final: dict[str, np.ndarray]) -> list[str]:
@@ -497,6 +552,10 @@ def report(out: Path) -> None:
         fig.tight_layout()
         fig.savefig(out / f"curves_{task}.png", dpi=90)
         plt.close(fig)
+        path = score_distribution_figure(
+            scores, ref, out / f"scores_{task}.png", f"{task}: final returns over runs"
+        )
+        lines += [f"![score distributions]({path.name})", ""]
         lines += tsne_figure(out, task, methods)
     (out / "report.md").write_text("\n".join(lines))
     print("\n".join(lines))
@@ -551,11 +610,20 @@ def main() -> None:
         metavar="'NAME: V1 V2 ...'",
         help="scores: finals by hand, the first the baseline",
     )
+    parser.add_argument("--figure", type=Path, help="scores: also save their score distributions here")
+    parser.add_argument(
+        "--references", type=Path, help="scores: a grid's references.json; marks --tasks' random and constant"
+    )
     args = parser.parse_args()
     if args.what == "scores":
         if not args.scores:
             parser.error("scores needs --scores 'name: v1 v2 ...' ...")
         print("\n".join(compare_scores(args.scores)))
+        if args.figure:
+            scores = parse_scores(args.scores)
+            ref = json.loads(args.references.read_text()) if args.references else {}
+            ref = ref.get(args.tasks[0], {}) if args.tasks else {}
+            print(score_distribution_figure(scores, ref, args.figure, "final returns over runs"))
         return
     if args.what == "report":
         report(Path(args.out))

@@ -3,6 +3,7 @@
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_learning.py"
@@ -27,3 +28,16 @@ def test_scores_by_hand_give_the_median_iqm_and_probability_of_improvement():
 def test_scores_by_hand_refuse_an_item_without_values():
     with pytest.raises(SystemExit, match="name: v1 v2"):
         bench_learning.compare_scores(["a 1 2 3"])
+
+
+def test_score_distribution_is_the_fraction_of_runs_above_each_tau(tmp_path):
+    """Finals 1, 2, 3, 4 by hand: above tau = 0 all four runs, above 2.5 two of four, above 5 none; at
+    0 and 5 every bootstrap resample agrees, so the interval is the point."""
+    scores = {"a": np.array([[1.0], [2.0], [3.0], [4.0]])}
+    profiles, intervals = bench_learning.score_distribution(scores, np.array([0.0, 2.5, 5.0]))
+    np.testing.assert_allclose(profiles["a"], [1.0, 0.5, 0.0])
+    low, high = intervals["a"]
+    assert (low[0], high[0], low[2], high[2]) == (1.0, 1.0, 0.0, 0.0)
+    assert low[1] < 0.5 < high[1]
+    path = bench_learning.score_distribution_figure(scores, {"random": 0.0}, tmp_path / "s.png", "t")
+    assert path.stat().st_size > 0
