@@ -618,9 +618,9 @@ def main() -> None:
     if args.what == "scores":
         if not args.scores:
             parser.error("scores needs --scores 'name: v1 v2 ...' ...")
-        print("\n".join(compare_scores(args.scores)))
         if args.references and not args.tasks:
             parser.error("--references marks one task's random and constant returns: name it with --tasks")
+        print("\n".join(compare_scores(args.scores)))
         if args.figure:
             scores = parse_scores(args.scores)
             ref = json.loads(args.references.read_text()) if args.references else {}
