@@ -369,11 +369,10 @@ def parse_scores(items: list[str]) -> dict[str, np.ndarray]:
     return scores
 
 
-def compare_scores(items: list[str]) -> list[str]:
-    """The tables' statistics for finals given by hand, ``"name: v1 v2 ..."`` (for example the per-seed
+def compare_scores(scores: dict[str, np.ndarray]) -> list[str]:
+    """The tables' statistics for finals given by hand (:func:`parse_scores`; for example the per-seed
     finals of docs/learning.md, from runs on other machines): per method median and IQM with 95%
     intervals, and P(final > the first method's)."""
-    scores = parse_scores(items)
     points, intervals = median_and_iqm(scores)
     names = list(scores)
     lines = ["| method | finals | median [95% CI] | IQM [95% CI] | P(final > " + names[0] + ") |"]
@@ -620,9 +619,9 @@ def main() -> None:
             parser.error("scores needs --scores 'name: v1 v2 ...' ...")
         if args.references and not args.tasks:
             parser.error("--references marks one task's random and constant returns: name it with --tasks")
-        print("\n".join(compare_scores(args.scores)))
+        scores = parse_scores(args.scores)
+        print("\n".join(compare_scores(scores)))
         if args.figure:
-            scores = parse_scores(args.scores)
             ref = json.loads(args.references.read_text()) if args.references else {}
             ref = ref.get(args.tasks[0], {}) if args.tasks else {}
             print(score_distribution_figure(scores, ref, args.figure, "final returns over runs"))

@@ -16,7 +16,7 @@ def test_scores_by_hand_give_the_median_iqm_and_probability_of_improvement():
     """Finals 1..5 and 6..10, by hand: median 3 and 8; IQM (rliable: the mean of the middle 50%, one
     run trimmed at each end of five) 3 and 8; every run of the second above every run of the first, so
     P(second > first) = 1 in every bootstrap resample."""
-    lines = bench_learning.compare_scores(["a: 1 2 3 4 5", "b: 10 9 8 7 6"])
+    lines = bench_learning.compare_scores(bench_learning.parse_scores(["a: 1 2 3 4 5", "b: 10 9 8 7 6"]))
     rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]] for line in lines[2:]}
     assert rows["a"][0] == "1, 2, 3, 4, 5"
     assert rows["a"][1].startswith("3.0 [") and rows["a"][2].startswith("3.0 [")
@@ -27,7 +27,7 @@ def test_scores_by_hand_give_the_median_iqm_and_probability_of_improvement():
 
 def test_scores_by_hand_refuse_an_item_without_values():
     with pytest.raises(SystemExit, match="name: v1 v2"):
-        bench_learning.compare_scores(["a 1 2 3"])
+        bench_learning.parse_scores(["a 1 2 3"])
 
 
 def test_score_distribution_is_the_fraction_of_runs_above_each_tau(tmp_path):
