@@ -624,7 +624,8 @@ def main() -> None:
         if args.figure:
             ref = json.loads(args.references.read_text()) if args.references else {}
             ref = ref.get(args.tasks[0], {}) if args.tasks else {}
-            print(score_distribution_figure(scores, ref, args.figure, "final returns over runs"))
+            title = f"{args.tasks[0]}: final returns over runs" if args.tasks else "final returns over runs"
+            print(score_distribution_figure(scores, ref, args.figure, title))
         return
     if args.what == "report":
         report(Path(args.out))
