@@ -220,6 +220,9 @@ def run_one(job: dict) -> dict:
         "curve": curve,
         "final": curve[-1]["return"],
         "seconds": time.time() - start,
+        # a seed's final depends on the numerics (docs/learning.md 1z): say which ran it
+        "precision": "bf16" if getattr(model, "bf16_autocast", False) else "fp32",
+        "cpu_capability": th.backends.cpu.get_cpu_capability(),
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     if job.get("save_model"):
