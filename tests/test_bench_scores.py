@@ -41,3 +41,30 @@ def test_score_distribution_is_the_fraction_of_runs_above_each_tau(tmp_path):
     assert low[1] < 0.5 < high[1]
     path = bench_learning.score_distribution_figure(scores, {"random": 0.0}, tmp_path / "s.png", "t")
     assert path.stat().st_size > 0
+
+
+def test_a_run_records_its_final_and_the_numerics_that_drew_it(tmp_path):
+    """A short real state run (SB3's SAC on Pendulum-v1): its JSON holds the curve, the final (the last
+    evaluation's return), and the precision and CPU capability it ran with, since a seed's final depends on
+    the numerics (docs/learning.md 1z)."""
+    import json
+
+    import torch
+
+    path = tmp_path / "runs" / "Pendulum-v1" / "sac" / "seed0.json"
+    job = dict(
+        task="Pendulum-v1",
+        method="sac",
+        seed=0,
+        steps=200,
+        eval_freq=100,
+        episodes=1,
+        kwargs={**bench_learning.STATE_KWARGS, "learning_starts": 100, "batch_size": 32},
+        path=str(path),
+    )
+    result = bench_learning.run_one(job)
+    assert json.loads(path.read_text()) == result
+    assert [point["step"] for point in result["curve"]] == [100, 200]
+    assert result["final"] == result["curve"][-1]["return"] < 0
+    assert result["precision"] == "fp32"  # SB3's SAC has no autocast
+    assert result["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
