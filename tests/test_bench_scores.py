@@ -1,10 +1,12 @@
-"""The learning benchmark's statistics for finals given by hand (`bench_learning.py scores`)."""
+"""The learning benchmark: its statistics for finals given by hand (`bench_learning.py scores`) and the record one run writes."""
 
 import importlib.util
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_learning.py"
 _SPEC = importlib.util.spec_from_file_location("bench_learning", _PATH)
@@ -47,10 +49,6 @@ def test_a_run_records_its_final_and_the_numerics_that_drew_it(tmp_path):
     """A short real state run (SB3's SAC on Pendulum-v1): its JSON holds the curve, the final (the last
     evaluation's return), and the precision and CPU capability it ran with, since a seed's final depends on
     the numerics (docs/learning.md 1z)."""
-    import json
-
-    import torch
-
     path = tmp_path / "runs" / "Pendulum-v1" / "sac" / "seed0.json"
     job = dict(
         task="Pendulum-v1",
