@@ -176,7 +176,7 @@ def run_one(job: dict) -> dict:
     """Train one (task, method, seed), evaluating every ``eval_freq`` steps; write its JSON."""
     import gymnasium as gym
     import torch as th
-    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
     import sb3_rap.envs  # noqa: F401  (registers the ids)
     from sb3_rap.nn.collapse import collapse_diagnostics
@@ -213,8 +213,14 @@ def run_one(job: dict) -> dict:
                     model.save(trace / f"step{self.num_timesteps}.zip")
             return True
 
+    callbacks = [Evaluate()]
+    if job.get("record_from"):  # update by update from that step on (numerics unchanged)
+        from probe_updates import UpdateRecorder
+
+        out.parent.mkdir(parents=True, exist_ok=True)
+        callbacks.append(UpdateRecorder(job["record_from"], out.with_name(f"{out.stem}_updates.json")))
     start = time.time()
-    model.learn(job["steps"], callback=Evaluate(), log_interval=1 if trace else 4)
+    model.learn(job["steps"], callback=CallbackList(callbacks), log_interval=1 if trace else 4)
     result = {
         **{k: job[k] for k in ("task", "method", "seed", "steps")},
         "curve": curve,
@@ -307,6 +313,7 @@ def run_grid(
                             path=str(path),
                             save_model=bool(eval_env_kwargs),  # pixels: the t-SNE and the probes
                             trace=args.trace,
+                            record_from=args.record_updates,
                         )
                     )
     print(f"{len(jobs)} runs to do in {out} with {args.workers} workers")
@@ -605,6 +612,12 @@ def main() -> None:
         "--trace",
         action="store_true",
         help="also write SB3's training log (<run>_trace/progress.csv) and the model at every evaluation",
+    )
+    parser.add_argument(
+        "--record-updates",
+        type=int,
+        metavar="STEP",
+        help="also record every update from agent step STEP on (<run>_updates.json; probe_updates.py)",
     )
     parser.add_argument(
         "--scores",
