@@ -102,8 +102,10 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("records", nargs="+", type=Path, help="<run>_updates.json files")
-    parser.add_argument("--around", type=int, default=6, help="updates shown before the largest blow-up")
+    parser.add_argument("--around", type=int, default=6, help="updates shown before the first blow-up")
+    parser.add_argument("--figure", type=Path, help="also plot each record's critic loss and z move here")
     args = parser.parse_args()
+    records = {path: [r for r in json.loads(path.read_text()) if "critic_loss" in r] for path in args.records}
     columns = (
         "step",
         "critic_loss",
@@ -114,8 +116,7 @@ def main() -> None:
         "q",
         "squared_norm",
     )
-    for path in args.records:
-        rows = [r for r in json.loads(path.read_text()) if "critic_loss" in r]
+    for path, rows in records.items():
         loss = np.array([r["critic_loss"] for r in rows])
         events = blow_ups(loss)
         moves = np.array([r.get("z_move", 0.0) for r in rows])
@@ -130,6 +131,30 @@ def main() -> None:
             print("  " + " ".join(f"{c:>12}" for c in columns))
             for r in rows[max(first - args.around, 0) : first + args.around]:
                 print("  " + " ".join(f"{r.get(c, float('nan')):12.4g}" for c in columns))
+    if args.figure:
+        print(figure(records, args.figure))
+
+
+def figure(records: dict[Path, list[dict]], path: Path) -> Path:
+    """The critic loss (log scale) and the probe's relative z move of each record, update by update."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for record, rows in records.items():
+        label = f"{record.parent.name} {record.stem.removesuffix('_updates')}"
+        steps = [r["step"] for r in rows]
+        top.plot(steps, [r["critic_loss"] for r in rows], lw=0.7, label=label)
+        bottom.plot(steps, [r.get("z_move", np.nan) for r in rows], lw=0.7, label=label)
+    top.set(yscale="log", ylabel="critic loss (last update)")
+    bottom.set(yscale="log", ylabel="relative move of z (probe set)", xlabel="agent step (one update each)")
+    top.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 if __name__ == "__main__":
