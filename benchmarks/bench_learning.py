@@ -337,7 +337,8 @@ def run_grid(
 
 
 def load_runs(out: Path) -> list[dict]:
-    runs = [json.loads(p.read_text()) for p in (out / "runs").glob("*/*/seed*.json")]
+    records = (out / "runs").glob("*/*/seed*.json")  # seed<k>.json, not a run's seed<k>_updates.json
+    runs = [json.loads(p.read_text()) for p in records if p.stem.removeprefix("seed").isdigit()]
     return sorted(runs, key=lambda r: (r["task"], r["method"], r["seed"]))
 
 

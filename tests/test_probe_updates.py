@@ -55,12 +55,14 @@ def test_recording_every_update_writes_each_one_and_leaves_the_run_as_it_was(tmp
     after the first with the probe's moves and SB3's training log; the final return equals the same run's
     without the recorder, which draws nothing."""
     monkeypatch.syspath_prepend(str(_BENCHMARKS))
-    recorded = bench_learning.run_one(_pixel_job(tmp_path / "a" / "seed0.json", record_from=80))
+    run = tmp_path / "a" / "runs" / "PixelPendulum-natural-v0" / "rapsac"
+    recorded = bench_learning.run_one(_pixel_job(run / "seed0.json", record_from=80))
     plain = bench_learning.run_one(_pixel_job(tmp_path / "b" / "seed0.json", record_from=None))
     assert recorded["final"] == plain["final"]
-    rows = json.loads((tmp_path / "a" / "seed0_updates.json").read_text())
+    rows = json.loads((run / "seed0_updates.json").read_text())
     assert [row["step"] for row in rows] == list(range(80, 121))
     assert "z_move" not in rows[0] and all(row["z_move"] >= 0 for row in rows[1:])
     assert all(np.isfinite(row["critic_loss"]) and np.isfinite(row["rap_loss"]) for row in rows)
     assert all(row["encoder_step"] > 0 for row in rows[1:])  # every step after learning_starts updates
     assert not (tmp_path / "b" / "seed0_updates.json").exists()
+    assert bench_learning.load_runs(tmp_path / "a") == [recorded]  # the report reads runs, not records
