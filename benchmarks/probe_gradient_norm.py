@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.logger import Logger
 
-from bench_learning import load_saved_model, saved_model_name, saved_models_parser, task_of
-from probe_policy_churn import fill_buffer
+from bench_learning import saved_model_name, saved_models_parser
+from probe_policy_churn import with_fresh_buffer
 
 
 def gradient_norms(model, updates: int) -> list[float]:
@@ -47,9 +46,7 @@ def main() -> None:
     print("| model | gradient norm: median | min | max |")
     print("| --- | --- | --- | --- |")
     for path in args.models:
-        model = load_saved_model(path)
-        model.set_logger(Logger(None, []))
-        fill_buffer(model, task_of(path), args.fill, 0)
+        model = with_fresh_buffer(path, args.fill)
         norms = gradient_norms(model, args.updates)
         print(f"| {saved_model_name(path)} | {np.median(norms):.1f} | {min(norms):.1f} | {max(norms):.1f} |")
 

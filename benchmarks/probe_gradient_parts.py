@@ -19,10 +19,9 @@ from collections import defaultdict
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.logger import Logger
 
-from bench_learning import load_saved_model, saved_models_parser, task_of
-from probe_policy_churn import fill_buffer
+from bench_learning import saved_models_parser
+from probe_policy_churn import with_fresh_buffer
 
 PARTS = {"RAP": "rap_coef", "reward NLL": "reward_coef", "dynamics NLL": "dynamics_coef"}
 
@@ -63,9 +62,7 @@ def main() -> None:
     print("| model | part | encoder parameters | gradient norm | cosine with the TD gradient |")
     print("| --- | --- | --- | --- | --- |")
     for path in args.models:
-        model = load_saved_model(path)
-        model.set_logger(Logger(folder=None, output_formats=[]))
-        fill_buffer(model, task_of(path), 2000, seed=0)
+        model = with_fresh_buffer(path, 2000)
         model.policy.set_training_mode(True)
         if model.objective is not None:
             model.objective.eval()

@@ -35,6 +35,15 @@ def fill_buffer(model, task: str, steps: int, seed: int) -> None:
         obs = next_obs if not (terminated or truncated) else env.reset()[0]
 
 
+def with_fresh_buffer(path, steps: int):
+    """A saved model with a silent logger and a replay buffer of ``steps`` of its policy's own transitions
+    on its task's training footage (:func:`fill_buffer`, seed 0): ready to ``train``."""
+    model = load_saved_model(path)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    fill_buffer(model, task_of(path), steps, seed=0)
+    return model
+
+
 def held_out_observations(task: str, n: int = 200) -> th.Tensor:
     env = gym.make(task, split="eval", **PIXEL_ENV[task])
     obs, _ = env.reset(seed=123)
@@ -68,9 +77,7 @@ def main() -> None:
     for path in args.models:
         label, task = path.parent.name, task_of(path)
         observations = held_out_observations(task)
-        model = load_saved_model(path)
-        model.set_logger(Logger(folder=None, output_formats=[]))
-        fill_buffer(model, task, args.fill, seed=0)
+        model = with_fresh_buffer(path, args.fill)
         env = gym.make(task, split="eval", **PIXEL_ENV[task])
         returns, action_moves, input_moves = [evaluate(model, env, 10, 10_000)], [], []
         before = actor_view(model, observations)
