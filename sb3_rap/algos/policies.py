@@ -6,6 +6,8 @@ critic has its own target encoder phi_bar, soft-updated with its own rate (tau_p
 ``actor_encoder="tied"`` (the released code's wiring, the default) gives the actor its own
 Linear -> LayerNorm head over the critic's trunk (the conv layers), trained by the actor loss;
 ``"shared"`` gives the actor the critic's embedding phi(s) itself, detached.
+``critic_input="rms"`` gives the Q-networks z / rms(z), the embedding without its scale (an option,
+docs/learning.md section 1ae); the objective and the diagnostics read z itself.
 SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
 extractor), so the wiring is owned here.
 """
@@ -30,6 +32,7 @@ from sb3_rap.validation import POLICY_RULES, Rule, as_pair, check_call
 
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
+RMS_EPS = 1e-6  # in rms(z) of critic_input="rms", as LayerNorm's eps: no division by a zero embedding
 
 
 @contextlib.contextmanager
@@ -120,10 +123,12 @@ class MetricSACPolicy(SACPolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         actor_encoder: str = "tied",
+        critic_input: str = "embedding",
         **sac_kwargs: Any,
     ) -> None:
         check_call(MetricSACPolicy, self, locals())
         self.actor_encoder = actor_encoder
+        self.critic_input = critic_input
         if not normalize_images and issubclass(features_extractor_class, PixelEncoder):
             # SB3's convention (as for its NatureCNN): images taken as they are, float ones included
             features_extractor_kwargs = {**(features_extractor_kwargs or {}), "normalized_image": True}
@@ -193,6 +198,7 @@ class MetricSACPolicy(SACPolicy):
             **super()._get_constructor_parameters(),
             "log_std_bounds": self.log_std_bounds,
             "actor_encoder": self.actor_encoder,
+            "critic_input": self.critic_input,
         }
 
     def embed(self, observations: th.Tensor, target: bool = False) -> th.Tensor:
@@ -228,16 +234,18 @@ class MetricSACPolicy(SACPolicy):
         assert isinstance(scaled, th.Tensor)  # Dict observation spaces are refused at construction
         return scaled
 
-    @staticmethod
-    def q_values(critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
-        """Q-values of each Q-network from precomputed features (no encoder pass)."""
+    def q_values(self, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
+        """Q-values of each Q-network from precomputed features z (no encoder pass), read as
+        ``critic_input`` says."""
+        if self.critic_input == "rms":
+            rms = features.float().pow(2).mean(1, keepdim=True).add(RMS_EPS).sqrt()
+            features = features / rms.to(features.dtype)
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
 
-    @classmethod
-    def min_q(cls, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def min_q(self, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Clipped double Q: the minimum over the Q-networks, (B, 1)."""
-        return th.min(th.cat(cls.q_values(critic, features, actions), dim=1), dim=1, keepdim=True)[0]
+        return th.min(th.cat(self.q_values(critic, features, actions), dim=1), dim=1, keepdim=True)[0]
 
     def set_training_mode(self, mode: bool) -> None:
         super().set_training_mode(mode)
