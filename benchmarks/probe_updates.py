@@ -27,6 +27,8 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
+from sb3_rap.buffers import FrameStackReplayBuffer
+
 PROBE_SIZE = 100
 BLOW_UP = 10.0  # times the median critic loss of the WINDOW updates before
 WINDOW = 200
@@ -35,9 +37,8 @@ WINDOW = 200
 def recent_observations(buffer, n: int) -> th.Tensor:
     """The last ``n`` observations added to a replay buffer, by index (no draw)."""
     index = np.arange(buffer.pos - n, buffer.pos) % buffer.buffer_size
-    if hasattr(buffer, "frames"):  # sb3_rap's FrameStackReplayBuffer keeps frame numbers, not stacks
-        frames = buffer.frames[buffer.obs_frames[index, 0] % len(buffer.frames)]
-        return th.as_tensor(frames.reshape(n, *buffer.obs_shape))
+    if isinstance(buffer, FrameStackReplayBuffer):  # it keeps frame numbers, not stacks
+        return th.as_tensor(buffer.stacked_observations(buffer.obs_frames[index, 0]))
     return th.as_tensor(buffer.observations[index, 0])
 
 

@@ -187,10 +187,8 @@ class FrameStackReplayBuffer(ReplayBuffer):
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
         # Same draw as SB3's ReplayBuffer, so that a seeded sample picks the same transitions.
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
-        stacked = (len(batch_inds), *self.obs_shape)
-        capacity = len(self.frames)
-        obs = self.frames[self.obs_frames[batch_inds, env_indices] % capacity].reshape(stacked)
-        next_obs = self.frames[self.next_obs_frames[batch_inds, env_indices] % capacity].reshape(stacked)
+        obs = self.stacked_observations(self.obs_frames[batch_inds, env_indices])
+        next_obs = self.stacked_observations(self.next_obs_frames[batch_inds, env_indices])
         obs, next_obs = self._normalize_obs(obs, env), self._normalize_obs(next_obs, env)
         assert isinstance(obs, np.ndarray) and isinstance(next_obs, np.ndarray)  # a Box space's
         data = (
@@ -205,6 +203,11 @@ class FrameStackReplayBuffer(ReplayBuffer):
         )
         # fancy indexing made fresh arrays: share their memory instead of copying (a 9x84x84 batch is 8 MB)
         return ReplayBufferSamples(*(self.to_torch(array, copy=False) for array in data))
+
+    def stacked_observations(self, numbers: np.ndarray) -> np.ndarray:
+        """The stacked observations of rows of frame numbers (of ``obs_frames`` or ``next_obs_frames``),
+        shaped ``(len(numbers), *obs_shape)``: a fresh array."""
+        return self.frames[numbers % len(self.frames)].reshape(len(numbers), *self.obs_shape)
 
     def to_torch(self, array: np.ndarray, copy: bool = True) -> th.Tensor:
         """On CUDA, through pinned host memory with a non-blocking copy (no host wait per sample);
