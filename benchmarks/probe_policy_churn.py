@@ -47,6 +47,7 @@ def with_fresh_buffer(path, steps: int):
 def held_out_observations(task: str, n: int = 200) -> th.Tensor:
     env = gym.make(task, split="eval", **PIXEL_ENV[task])
     obs, _ = env.reset(seed=123)
+    env.action_space.seed(123)
     frames = []
     for _ in range(n):
         frames.append(obs)
