@@ -187,9 +187,10 @@ class FrameStackReplayBuffer(ReplayBuffer):
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
         # Same draw as SB3's ReplayBuffer, so that a seeded sample picks the same transitions.
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
-        obs = self.stacked_observations(self.obs_frames[batch_inds, env_indices])
-        next_obs = self.stacked_observations(self.next_obs_frames[batch_inds, env_indices])
-        obs, next_obs = self._normalize_obs(obs, env), self._normalize_obs(next_obs, env)
+        obs = self._normalize_obs(self.stacked_observations(self.obs_frames[batch_inds, env_indices]), env)
+        next_obs = self._normalize_obs(
+            self.stacked_observations(self.next_obs_frames[batch_inds, env_indices]), env
+        )
         assert isinstance(obs, np.ndarray) and isinstance(next_obs, np.ndarray)  # a Box space's
         data = (
             obs,
