@@ -19,25 +19,12 @@ import copy
 import numpy as np
 import torch as th
 
-from bench_learning import saved_models_parser, task_of
-from probe_policy_churn import actor_view, held_out_observations, with_fresh_buffer
-
-
-def q_parts(model, observations: th.Tensor, actions: th.Tensor, z: th.Tensor, heads) -> tuple[float, float]:
-    """After one step: (mean |Q change| through the heads at the old z, through the encoder's new z)."""
-    policy = model.policy
-    with th.no_grad():
-        q_old = policy.min_q(heads, z, actions)
-        q_heads = policy.min_q(model.critic, z, actions)
-        q_new = policy.min_q(model.critic, policy.embed(observations).float(), actions)
-    return float((q_heads - q_old).abs().mean()), float((q_new - q_heads).abs().mean())
+from bench_learning import saved_model_name, task_of
+from probe_policy_churn import actor_view, fresh_buffer_parser, held_out_observations, with_fresh_buffer
 
 
 def main() -> None:
-    parser = saved_models_parser(__doc__)
-    parser.add_argument("--fill", type=int, default=1000, help="transitions in the fresh replay buffer")
-    parser.add_argument("--updates", type=int, default=20)
-    args = parser.parse_args()
+    args = fresh_buffer_parser(__doc__, fill=1000, updates=20).parse_args()
     th.set_num_threads(1)
     print("| model | `\\|\\|z\\|\\|^2` | Q's spread over states | mean \\|dQ\\| per step, heads | encoder |")
     print("| --- | --- | --- | --- | --- |")
@@ -46,20 +33,24 @@ def main() -> None:
         th.manual_seed(0)  # the fill's stochastic actions and the updates' draws: one stream for every model
         model = with_fresh_buffer(path, args.fill)
         model.set_random_seed(0)
+        policy = model.policy
         heads_moves, encoder_moves = [], []
+        with th.no_grad():
+            z_after = policy.embed(observations).float()
         for _ in range(args.updates):
-            actions = actor_view(model, observations)[1]
-            with th.no_grad():
-                z = model.policy.embed(observations).float()
-                spread = float(model.policy.min_q(model.critic, z, actions).std())
-            heads = copy.deepcopy(model.critic)
+            z, actions = z_after, actor_view(model, observations)[1]
+            heads = copy.deepcopy(model.critic)  # the Q-heads before the step
             model.train(gradient_steps=1, batch_size=model.batch_size)
-            heads_move, encoder_move = q_parts(model, observations, actions, z, heads)
-            heads_moves.append(heads_move)
-            encoder_moves.append(encoder_move)
-        print(
-            f"| {path.parent.name} seed {path.stem.removeprefix('seed')} | {float(z.pow(2).sum(1).mean()):.1f} "
-            f"| {spread:.1f} | {np.mean(heads_moves):.3f} | {np.mean(encoder_moves):.3f} |",
+            with th.no_grad():
+                z_after = policy.embed(observations).float()
+                q_old = policy.min_q(heads, z, actions)
+                q_heads = policy.min_q(model.critic, z, actions)  # the new heads on the old z
+                q_new = policy.min_q(model.critic, z_after, actions)
+            heads_moves.append(float((q_heads - q_old).abs().mean()))
+            encoder_moves.append(float((q_new - q_heads).abs().mean()))
+        print(  # z and Q's spread as they were before the last step
+            f"| {saved_model_name(path)} | {float(z.pow(2).sum(1).mean()):.1f} | {float(q_old.std()):.1f} "
+            f"| {np.mean(heads_moves):.3f} | {np.mean(encoder_moves):.3f} |",
             flush=True,
         )
 

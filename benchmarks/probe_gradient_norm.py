@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import torch as th
 
-from bench_learning import saved_model_name, saved_models_parser
-from probe_policy_churn import with_fresh_buffer
+from bench_learning import saved_model_name
+from probe_policy_churn import fresh_buffer_parser, with_fresh_buffer
 
 
 def gradient_norms(model, updates: int) -> list[float]:
@@ -38,10 +38,7 @@ def gradient_norms(model, updates: int) -> list[float]:
 
 
 def main() -> None:
-    parser = saved_models_parser(__doc__)
-    parser.add_argument("--fill", type=int, default=1000, help="transitions in the fresh replay buffer")
-    parser.add_argument("--updates", type=int, default=30)
-    args = parser.parse_args()
+    args = fresh_buffer_parser(__doc__, fill=1000, updates=30).parse_args()
     th.set_num_threads(1)
     print("| model | gradient norm: median | min | max |")
     print("| --- | --- | --- | --- |")

@@ -13,6 +13,8 @@ over the trunk), per gradient step, on a fixed set of held-out observations (doc
 
 from __future__ import annotations
 
+import argparse
+
 import gymnasium as gym
 import numpy as np
 import torch as th
@@ -44,6 +46,14 @@ def with_fresh_buffer(path, steps: int):
     return model
 
 
+def fresh_buffer_parser(description: str | None, fill: int, updates: int) -> argparse.ArgumentParser:
+    """A probe's command line for :func:`with_fresh_buffer`: the saved models, ``--fill`` and ``--updates``."""
+    parser = saved_models_parser(description)
+    parser.add_argument("--fill", type=int, default=fill, help="transitions in the fresh replay buffer")
+    parser.add_argument("--updates", type=int, default=updates)
+    return parser
+
+
 def held_out_observations(task: str, n: int = 200) -> th.Tensor:
     env = gym.make(task, split="eval", **PIXEL_ENV[task])
     obs, _ = env.reset(seed=123)
@@ -65,10 +75,7 @@ def actor_view(model, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
 
 
 def main() -> None:
-    parser = saved_models_parser(__doc__)
-    parser.add_argument("--fill", type=int, default=3000, help="transitions in the fresh replay buffer")
-    parser.add_argument("--updates", type=int, default=20)
-    args = parser.parse_args()
+    args = fresh_buffer_parser(__doc__, fill=3000, updates=20).parse_args()
     th.set_num_threads(1)
     print(
         "| model | return mean over steps | std | min | max | mean abs change of the action per step "
