@@ -5,23 +5,15 @@ import math
 import pytest
 import torch
 
-from conftest import TINY_CNN_KWARGS, TinyImageEnv
+from conftest import TinyImageEnv
+from peers_helpers import tiny_kwargs
 from sb3_rap import RAPSAC, PixelSAC
 
 
-def tiny(algo=RAPSAC, critic_input="rms", **kwargs):
-    policy_kwargs = {**TINY_CNN_KWARGS, "critic_input": critic_input}
-    return algo(
-        "CnnPolicy",
-        TinyImageEnv(),
-        buffer_size=200,
-        learning_starts=32,
-        batch_size=16,
-        policy_kwargs=policy_kwargs,
-        seed=0,
-        device="cpu",
-        **kwargs,
-    )
+def tiny(algo=RAPSAC, critic_input="rms"):
+    kwargs = tiny_kwargs(algo)
+    kwargs["policy_kwargs"] = {**kwargs["policy_kwargs"], "critic_input": critic_input}
+    return algo("CnnPolicy", TinyImageEnv(), **kwargs)
 
 
 def test_q_networks_read_the_embedding_divided_by_its_rms():
