@@ -3,8 +3,10 @@
 Loads the models a ``bench_learning.py pixels`` grid saved (its first seed's ``seed<k>.zip``), rolls each
 policy out on its task's eval split (the task read from the model's path, ``runs/<task>/<method>/``;
 stochastic actions, 2 episodes of 100 agent steps) and
-prints ``||z||^2`` of phi(s) (mean and std over the states; a LayerNorm output starts at n) and the
-final LayerNorm's mean gain. For a RAPSAC model it also prints, on random pairs of those transitions,
+prints ``||z||^2`` of phi(s) (mean and std over the states; a LayerNorm output starts at n), how much
+``||z||`` varies from state to state (its coefficient of variation) and whether that scale is the value's
+(the Spearman correlation of ``||z||`` with the clipped double Q of the actions taken; section 1ae), and
+the final LayerNorm's mean gain. For a RAPSAC model it also prints, on random pairs of those transitions,
 the two sides of Eq. 15 in the default's form: ``x = d - gamma d'`` (d' between the dynamics model's
 predictions from phi_bar(s)) against the root of the reward-corrected target, their correlation and
 root mean square gap, the mean angles, and the share of pairs whose fit would need an angle above pi
@@ -20,6 +22,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import torch as th
+from scipy.stats import spearmanr
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
 from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
@@ -78,11 +81,15 @@ def main() -> None:
         model = load_saved_model(path)
         observations, actions, rewards = rollout(model, task_of(path))
         with th.no_grad():
-            norms = model.policy.embed(observations).float().pow(2).sum(-1)
+            z = model.policy.embed(observations).float()
+            norms, q = z.pow(2).sum(-1), model.policy.min_q(model.critic, z, actions).flatten()
+            scale = norms.sqrt()
             norm_layer = model.policy.critic.features_extractor.head[1]
             print(
                 f"{method} ({path.name}): ||z||^2 {norms.mean():.1f} +- {norms.std():.1f} "
-                f"(n = {model.features_dim}), LayerNorm mean gain {norm_layer.weight.abs().mean():.2f}"
+                f"(n = {model.features_dim}), ||z|| varies by {scale.std() / scale.mean():.3f} "
+                f"(Spearman with Q {spearmanr(scale, q)[0]:+.2f}), "
+                f"LayerNorm mean gain {norm_layer.weight.abs().mean():.2f}"
             )
             if getattr(model, "objective", None) is not None and hasattr(model.objective, "dynamics_head"):
                 print(eq15_fit(model, observations, actions, rewards))
