@@ -36,6 +36,7 @@ def main() -> None:
     parser.add_argument("--reference", type=Path, required=True, help="the model that plays the episodes")
     args = parser.parse_args()
     th.set_num_threads(1)
+    th.manual_seed(0)  # the reference's stochastic episodes: the same states on every call
     observations, states = observations_and_states(load_saved_model(args.reference), task_of(args.reference))
     print("| model | angle | velocity | each distractor's state |")
     print("| --- | --- | --- | --- |")
