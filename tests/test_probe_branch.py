@@ -1,0 +1,64 @@
+"""The branch probe of the learning benchmark (`benchmarks/probe_branch.py`): one checkpointed state,
+continued under each setting; branches with the same setting and seed are the same run, and a rerun
+trains nothing again."""
+
+from pathlib import Path
+
+import pytest
+
+_BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+@pytest.fixture
+def probe(monkeypatch):
+    monkeypatch.syspath_prepend(str(_BENCHMARKS))  # the probe imports bench_learning by name
+    import probe_branch
+
+    return probe_branch
+
+
+def test_a_branch_spec_names_its_settings(probe):
+    assert probe.parse_branch("off:rap_coef=0,reward_coef=0.5") == (
+        "off",
+        {"rap_coef": 0, "reward_coef": 0.5},
+    )
+    assert probe.parse_branch("same:") == ("same", {})
+    with pytest.raises(SystemExit, match="name:key=value"):
+        probe.parse_branch("rap_coef=0")
+
+
+def test_branches_continue_one_state_and_a_rerun_trains_nothing(probe, tmp_path):
+    job = dict(
+        task="Pendulum-v1",
+        method="rapsac",
+        seed=3,
+        branch_at=60,
+        steps=80,
+        eval_freq=10,
+        episodes=1,
+        branches=[("a", {}), ("b", {}), ("off", {"rap_coef": 0})],
+        repeats=1,
+        kwargs=dict(learning_rate=1e-3, learning_starts=40, batch_size=16, policy_kwargs=dict(net_arch=[16])),
+        env_kwargs={},
+        eval_env_kwargs={},
+        folder=str(tmp_path / "seed3"),
+    )
+    results = {r["branch"]: r for r in probe.run_seed(job)}
+    assert [p["step"] for p in results["a"]["curve"]] == [70, 80]
+    # the same state, setting and seed: the same run, so settings are what branches differ by
+    assert results["a"]["curve"] == results["b"]["curve"]
+    assert results["off"]["settings"] == {"rap_coef": 0}
+    assert results["off"]["curve"] != results["a"]["curve"]
+    trunk_written = (tmp_path / "seed3" / "trunk.json").stat().st_mtime_ns
+    assert probe.run_seed(job) == []
+    assert (tmp_path / "seed3" / "trunk.json").stat().st_mtime_ns == trunk_written
+
+
+def test_a_setting_no_part_of_the_model_has_is_refused(probe):
+    from sb3_rap import RAPSAC
+
+    model = RAPSAC("MlpPolicy", "Pendulum-v1", learning_starts=10, policy_kwargs=dict(net_arch=[8]))
+    probe.apply_settings(model, {"rap_coef": 0.0})
+    assert model.objective.rap_coef == 0.0 and model.rap_coef == 0.0
+    with pytest.raises(SystemExit, match="'rap_coeff' is neither"):
+        probe.apply_settings(model, {"rap_coeff": 0.0})
