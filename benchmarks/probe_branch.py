@@ -11,9 +11,14 @@ noise floor for the difference between settings.
 A branch is ``name:key=value,key=value``: each key an attribute of the model's objective or of the
 model (``off:rap_coef=0`` switches the RAP term off from the branch point on); ``name:`` continues
 unchanged. Results are ``<out>/<task>/<method>/seed<k>/<branch>_r<r>.json``; a rerun skips what exists.
+``--report`` reads them: per seed the trunk's return and each branch's; per seed whose branches all ended,
+D = the mean final of each branch setting minus the first one of ``--branches``, with the one-sided Wilcoxon
+signed-rank test over seeds of D > 0, and the noise floor (the spread of one setting's repeats); and a
+figure of every branch from its trunk, ``<out>/<task>/<method>/branches.png``.
 
     python benchmarks/probe_branch.py --out results/probe_branch --seeds 110 111 \\
         --branches "rap:" "off:rap_coef=0" --repeats 2
+    python benchmarks/probe_branch.py --out results/probe_branch --branches "rap:" "off:rap_coef=0" --report
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ import argparse
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import numpy as np
 
 from bench_learning import (
     PIXEL_ENV,
@@ -33,7 +40,7 @@ from bench_learning import (
     method_spec,
 )
 from sb3_rap.experiments.config import parse_assignment
-from sb3_rap.files import write_json
+from sb3_rap.files import read_json, write_json
 
 
 def parse_branch(spec: str) -> tuple[str, dict]:
@@ -130,6 +137,87 @@ def run_seed(job: dict) -> list[dict]:
     return results
 
 
+def load_seeds(folder: Path) -> dict[int, tuple[dict, dict[str, list[dict]]]]:
+    """seed -> (its trunk's point, branch name -> its repeats' results in repeat order)."""
+    seeds = {}
+    for trunk in sorted(folder.glob("seed*/trunk.json")):
+        branches: dict[str, list[dict]] = {}
+        for path in sorted(trunk.parent.glob("*_r*.json")):
+            result = read_json(path)
+            branches.setdefault(result["branch"], []).append(result)
+        for repeats in branches.values():
+            repeats.sort(key=lambda r: r["repeat"])
+        seeds[int(trunk.parent.name.removeprefix("seed"))] = (read_json(trunk), branches)
+    return seeds
+
+
+def differences(seeds: dict, names: list[str], repeats: int) -> tuple[dict[str, list[float]], list[float]]:
+    """Over the seeds whose branches all ended: each setting's D (its mean final minus the first
+    setting's) per seed, and the noise floor, ``max - min`` of one setting's repeats, per seed and setting."""
+    complete = [b for _, b in seeds.values() if all(len(b.get(n, [])) >= repeats for n in names)]
+    mean = lambda runs: float(np.mean([r["final"] for r in runs]))
+    d = {n: [mean(b[n]) - mean(b[names[0]]) for b in complete] for n in names[1:]}
+    floor = [float(np.ptp([r["final"] for r in b[n]])) for b in complete for n in names]
+    return d, floor
+
+
+def report(folder: Path, order: list[str]) -> list[str]:
+    """The per-seed table and the reading of :func:`differences`, the first setting of ``order`` the
+    baseline (settings found that ``order`` does not name after it); draws ``branches.png`` in ``folder``."""
+    from scipy.stats import wilcoxon
+
+    seeds = load_seeds(folder)
+    if not seeds:
+        raise SystemExit(f"no trunk.json under {folder}: run the probe first")
+    names = list(dict.fromkeys(order + sorted(n for _, b in seeds.values() for n in b)))
+    repeats = max(len(r) for _, b in seeds.values() for r in b.values())
+    lines = [f"| seed | step {next(iter(seeds.values()))[0]['step']} | " + " | ".join(names) + " |"]
+    lines.append("| --- " * (len(names) + 2) + "|")
+    for seed, (trunk, branches) in seeds.items():
+        cells = [", ".join(f"{r['final']:.1f}" for r in branches.get(n, [])) for n in names]
+        lines.append(f"| {seed} | {trunk['return']:.1f} | " + " | ".join(cells) + " |")
+    d, floor = differences(seeds, names, repeats)
+    if not floor:
+        lines.append(f"\nno seed has all of {names} ended with {repeats} repeats yet")
+    for name, values in d.items() if floor else ():
+        test = wilcoxon(values, alternative="greater") if len(values) > 1 and any(values) else None
+        p = f", one-sided Wilcoxon p {test.pvalue:.3f}" if test else ""
+        lines.append(
+            f"\nD ({name} - {names[0]}) over {len(values)} seeds: {', '.join(f'{v:.1f}' for v in values)}; "
+            f"median {np.median(values):.1f}{p}"
+        )
+    if floor:
+        lines.append(f"noise floor (one setting's repeats, max - min): median {np.median(floor):.1f}")
+    lines.append(f"![branches]({plot_branches(seeds, names, folder / 'branches.png').name})")
+    return lines
+
+
+def plot_branches(seeds: dict, names: list[str], path: Path) -> Path:
+    """One panel per seed: the trunk's return at the branch point and each branch's evaluations after it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(seeds), figsize=(3.2 * len(seeds), 3.2), sharey=True, squeeze=False)
+    colours = dict(zip(names, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    for ax, (seed, (trunk, branches)) in zip(axes[0], seeds.items()):
+        for name, runs in branches.items():
+            for run in runs:
+                steps = [trunk["step"]] + [p["step"] for p in run["curve"]]
+                returns = [trunk["return"]] + [p["return"] for p in run["curve"]]
+                label = name if run["repeat"] == 1 else None
+                ax.plot(steps, returns, "o-", color=colours[name], alpha=0.8, label=label)
+        ax.set(title=f"seed {seed}", xlabel="agent steps")
+    axes[0][0].set_ylabel("held-out return (10 episodes)")
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(f"{path.parent.parent.name} {path.parent.name}: branches from one checkpoint", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -137,7 +225,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("results/probe_branch"))
     parser.add_argument("--task", default="PixelPendulum-natural-v0")
     parser.add_argument("--method", default="rapsac", help="a bench_learning method label")
-    parser.add_argument("--seeds", nargs="+", type=int, required=True)
+    parser.add_argument("--seeds", nargs="+", type=int, help="seeds to run (not with --report)")
     parser.add_argument("--branch-at", type=int, default=4000, help="agent step of the branch point")
     parser.add_argument("--steps", type=int, default=5000, help="agent steps at a branch's end")
     parser.add_argument("--eval-freq", type=int, default=500)
@@ -145,7 +233,14 @@ def main() -> None:
     parser.add_argument("--branches", nargs="+", default=["same:"], help="name:key=value,...")
     parser.add_argument("--repeats", type=int, default=2, help="random seeds per branch")
     parser.add_argument("--workers", type=int, default=1, help="seeds run at once")
+    parser.add_argument("--report", action="store_true", help="read what --out holds for --task and --method")
     args = parser.parse_args()
+    if args.report:
+        order = [parse_branch(b)[0] for b in args.branches]
+        print("\n".join(report(args.out / args.task / args.method, order)))
+        return
+    if not args.seeds:
+        parser.error("--seeds is needed to run (or --report to read)")
     if not 0 < args.branch_at < args.steps:
         parser.error(f"want 0 < --branch-at < --steps, got {args.branch_at} and {args.steps}")
     pixels = args.task in PIXEL_ENV
