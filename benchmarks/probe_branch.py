@@ -207,7 +207,8 @@ def plot_branches(seeds: dict, names: list[str], path: Path) -> Path:
                 steps = [trunk["step"]] + [p["step"] for p in run["curve"]]
                 returns = [trunk["return"]] + [p["return"] for p in run["curve"]]
                 label = name if run["repeat"] == 1 else None
-                ax.plot(steps, returns, "o-", color=colours[name], alpha=0.8, label=label)
+                style = "o-" if run["repeat"] == 1 else "s--"  # a setting's repeats: one colour
+                ax.plot(steps, returns, style, color=colours[name], alpha=0.8, label=label)
         ax.set(title=f"seed {seed}", xlabel="agent steps")
     axes[0][0].set_ylabel("held-out return (10 episodes)")
     axes[0][0].legend(fontsize=8)
