@@ -202,8 +202,8 @@ def plot_branches(seeds: dict, names: list[str], path: Path) -> Path:
     fig, axes = plt.subplots(1, len(seeds), figsize=(3.2 * len(seeds), 3.2), sharey=True, squeeze=False)
     colours = dict(zip(names, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
     for ax, (seed, (trunk, branches)) in zip(axes[0], seeds.items()):
-        for name, runs in branches.items():
-            for run in runs:
+        for name in names:  # the legend in --branches order
+            for run in branches.get(name, []):
                 steps = [trunk["step"]] + [p["step"] for p in run["curve"]]
                 returns = [trunk["return"]] + [p["return"] for p in run["curve"]]
                 label = name if run["repeat"] == 1 else None
