@@ -172,6 +172,23 @@ def embeddings(model, batch_size: int = 256):
         return model.critic.extract_features(data.observations, model.critic.features_extractor).float()
 
 
+def evaluation_point(model, eval_env, episodes: int) -> dict:
+    """A point of a run's curve at the model's step: the held-out return, the collapse diagnostics of a
+    replay batch, and RAP's units where the model has them."""
+    from sb3_rap.nn.collapse import collapse_diagnostics
+
+    point = {"step": model.num_timesteps, "return": evaluate(model, eval_env, episodes, 10_000)}
+    if model.replay_buffer.size() >= 2:
+        point.update(collapse_diagnostics(embeddings(model)))
+    objective = getattr(model, "objective", None)
+    if hasattr(objective, "current_angle_weight") and model._n_updates > 0:
+        # RAP's k (a number, "auto" or the fitted angle unit)
+        point["angle_weight"] = float(objective.current_angle_weight())
+        if getattr(objective, "units", None) is not None:
+            point["norm_unit"] = float(objective.units.units()[0])  # RAP's fitted c
+    return point
+
+
 def run_one(job: dict) -> dict:
     """Train one (task, method, seed), evaluating every ``eval_freq`` steps; write its JSON."""
     import gymnasium as gym
@@ -179,7 +196,6 @@ def run_one(job: dict) -> dict:
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
     import sb3_rap.envs  # noqa: F401  (registers the ids)
-    from sb3_rap.nn.collapse import collapse_diagnostics
 
     th.set_num_threads(1)
     out = Path(job["path"])
@@ -196,19 +212,7 @@ def run_one(job: dict) -> dict:
     class Evaluate(BaseCallback):
         def _on_step(self) -> bool:
             if self.num_timesteps % job["eval_freq"] == 0:
-                point = {
-                    "step": self.num_timesteps,
-                    "return": evaluate(model, eval_env, job["episodes"], 10_000),
-                }
-                if model.replay_buffer.size() >= 2:
-                    point.update(collapse_diagnostics(embeddings(model)))
-                objective = getattr(model, "objective", None)
-                if hasattr(objective, "current_angle_weight") and model._n_updates > 0:
-                    # RAP's k (a number, "auto" or the fitted angle unit)
-                    point["angle_weight"] = float(objective.current_angle_weight())
-                    if getattr(objective, "units", None) is not None:
-                        point["norm_unit"] = float(objective.units.units()[0])  # RAP's fitted c
-                curve.append(point)
+                curve.append(evaluation_point(model, eval_env, job["episodes"]))
                 if trace:
                     model.save(trace / f"step{self.num_timesteps}.zip")
             return True

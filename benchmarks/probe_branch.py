@@ -34,8 +34,7 @@ from bench_learning import (
     PIXEL_ENV,
     PIXEL_KWARGS,
     STATE_KWARGS,
-    embeddings,
-    evaluate,
+    evaluation_point,
     make_model,
     method_spec,
 )
@@ -62,17 +61,6 @@ def apply_settings(model, settings: dict) -> None:
             setattr(owner, key, value)
 
 
-def point(model, eval_env, episodes: int) -> dict:
-    """The benchmark's evaluation and collapse diagnostics at the model's step."""
-    from sb3_rap.nn.collapse import collapse_diagnostics
-
-    return {
-        "step": model.num_timesteps,
-        "return": evaluate(model, eval_env, episodes, 10_000),
-        **collapse_diagnostics(embeddings(model)),
-    }
-
-
 def learn_evaluating(model, until: int, eval_freq: int, eval_env, episodes: int) -> list[dict]:
     """``model.learn`` on to agent step ``until``, evaluating at each multiple of ``eval_freq``."""
     curve = []
@@ -80,7 +68,7 @@ def learn_evaluating(model, until: int, eval_freq: int, eval_env, episodes: int)
         chunk = min(eval_freq - model.num_timesteps % eval_freq, until - model.num_timesteps)
         model.learn(chunk, reset_num_timesteps=False)
         if model.num_timesteps % eval_freq == 0 or model.num_timesteps == until:
-            curve.append(point(model, eval_env, episodes))
+            curve.append(evaluation_point(model, eval_env, episodes))
     return curve
 
 
@@ -103,9 +91,10 @@ def run_seed(job: dict) -> list[dict]:
         start = time.time()
         model = make_model(job["method"], make_env(), job["seed"], job["kwargs"])
         model.learn(job["branch_at"])
-        result = {"seconds": time.time() - start, **point(model, eval_env, job["episodes"])}
+        result = {"seconds": time.time() - start, **evaluation_point(model, eval_env, job["episodes"])}
         save_checkpoint(model, trunk)
         write_json(folder / "trunk.json", result)
+    algo = method_class(method_spec(job["method"])[0])
     results = []
     for name, settings in job["branches"]:
         for repeat in range(1, job["repeats"] + 1):
@@ -113,7 +102,6 @@ def run_seed(job: dict) -> list[dict]:
             if out.exists():
                 continue
             start = time.time()
-            algo = method_class(method_spec(job["method"])[0])
             model = load_checkpoint(algo, latest_checkpoint(trunk), make_env(), device="cpu")
             apply_settings(model, settings)
             model.set_random_seed(1000 * job["seed"] + repeat)
