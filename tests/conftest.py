@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
 import os
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -77,3 +79,11 @@ def check_env_strictly(env: gym.Env) -> None:
         warnings.simplefilter("error")
         gym_check_env(env.unwrapped)
         sb3_check_env(env.unwrapped)
+
+
+@pytest.fixture
+def benchmark_module(monkeypatch):
+    """``benchmark_module(name)`` imports ``benchmarks/<name>.py``, with benchmarks/ on the path for the
+    test's duration (the probes import bench_learning by name)."""
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    return importlib.import_module

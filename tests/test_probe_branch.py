@@ -2,19 +2,12 @@
 continued under each setting; branches with the same setting and seed are the same run, and a rerun
 trains nothing again."""
 
-from pathlib import Path
-
 import pytest
-
-_BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 @pytest.fixture
-def probe(monkeypatch):
-    monkeypatch.syspath_prepend(str(_BENCHMARKS))  # the probe imports bench_learning by name
-    import probe_branch
-
-    return probe_branch
+def probe(benchmark_module):
+    return benchmark_module("probe_branch")
 
 
 def test_a_branch_spec_names_its_settings(probe):

@@ -1,20 +1,13 @@
 """The stretch probe of the learning benchmark (`benchmarks/probe_state_stretch.py`): the fraction of an
 embedding's variance that a part of the state explains, on values computed by hand."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-_BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
 
 @pytest.fixture
-def probe(monkeypatch):
-    monkeypatch.syspath_prepend(str(_BENCHMARKS))  # the probe imports bench_learning by name
-    import probe_state_stretch
-
-    return probe_state_stretch
+def probe(benchmark_module):
+    return benchmark_module("probe_state_stretch")
 
 
 def test_the_explained_fraction_counts_the_variance_along_the_state_over_the_total(probe):
