@@ -92,8 +92,8 @@ def run_seed(job: dict) -> list[dict]:
         model = make_model(job["method"], make_env(), job["seed"], job["kwargs"])
         model.learn(job["branch_at"])
         result = {"seconds": time.time() - start, **evaluation_point(model, eval_env, job["episodes"])}
+        write_json(folder / "trunk.json", result)  # first: a checkpoint without it would never write it
         save_checkpoint(model, trunk)
-        write_json(folder / "trunk.json", result)
     algo = method_class(method_spec(job["method"])[0])
     results = []
     for name, settings in job["branches"]:
