@@ -2,15 +2,15 @@
 
 Eq. 11 subtracts the reward head's variances, ``|r_i - r_j|^2 - sigma_r(s_i)^2 - sigma_r(s_j)^2``. Where the
 rewards hardly vary at a state (the pendulum's), sigma_r is the head's own error, and a pair whose rewards
-differ by less than it gets a negative target, which asks for ``d < gamma d'`` (docs/learning.md 1as). For each
-checkpoint folder (``model.zip`` and ``replay_buffer.pkl``, as ``sb3_rap.callbacks.checkpoint`` and
-``probe_branch.py`` write them) this reads ``--samples`` transitions, from the whole buffer (what the updates
+differ by less than it gets a negative target, which asks for ``d < gamma d'`` (docs/learning.md 1as). For the
+latest checkpoint of each checkpoint folder (as ``sb3_rap.callbacks.checkpoint`` and ``probe_branch.py`` write
+them: the model with its replay buffer) this reads ``--samples`` transitions, from the whole buffer (what the updates
 sample) and from its newest ``--newest``, pairs them at random as the objective does, and prints: the head's
 mean sigma and its root mean squared error, the share of negative targets, the share of pairs whose two rewards
 are both above ``--near`` (near the top, for the pendulum), the share of negative targets among those, and
 their mean size ``|target|`` as a share of the batch's mean size.
 
-    python benchmarks/probe_target_sign.py results/probe_branch/PixelPendulum-natural-v0/rapsac/seed*/trunk/step_000004000
+    python benchmarks/probe_target_sign.py results/probe_branch/PixelPendulum-natural-v0/rapsac/seed*/trunk
 """
 
 from __future__ import annotations
@@ -41,11 +41,14 @@ def target_signs(rewards: th.Tensor, mu: th.Tensor, sigma: th.Tensor, pairs: th.
 
 
 def probe(folder: Path, samples: int, newest: int, near: float, seed: int) -> dict[str, dict]:
-    """``{"buffer": shares, "newest": shares}`` of one checkpoint folder."""
+    """``{"buffer": shares, "newest": shares}`` of the latest checkpoint in one checkpoint folder."""
     from sb3_rap.algos.rapsac import RAPSAC
+    from sb3_rap.callbacks.checkpoint import latest_checkpoint, load_checkpoint
 
-    model = RAPSAC.load(folder / "model.zip", device="cpu")
-    model.load_replay_buffer(folder / "replay_buffer.pkl")
+    checkpoint = latest_checkpoint(folder)
+    if checkpoint is None:
+        raise SystemExit(f"{folder} holds no complete checkpoint (no latest.json): pass a checkpoint folder")
+    model = load_checkpoint(RAPSAC, checkpoint, env=None, device="cpu")
     buffer = model.replay_buffer
     size = buffer.size()
     rng = np.random.default_rng(seed)
@@ -89,7 +92,7 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument(
-        "folders", nargs="+", type=Path, help="checkpoint folders (model.zip, replay_buffer.pkl)"
+        "folders", nargs="+", type=Path, help="checkpoint folders (their latest checkpoint is read)"
     )
     parser.add_argument("--samples", type=int, default=1024)
     parser.add_argument("--newest", type=int, default=1000, help="how many of the newest transitions")

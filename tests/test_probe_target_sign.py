@@ -34,9 +34,11 @@ def test_a_checkpoint_is_read_from_its_buffer(probe, tmp_path):
         "MlpPolicy", "Pendulum-v1", learning_starts=40, batch_size=16, policy_kwargs=dict(net_arch=[8])
     )
     model.learn(60)
-    checkpoint = save_checkpoint(model, tmp_path / "seed0")
-    results = probe.probe(checkpoint.model_path.parent, samples=32, newest=20, near=-1.0, seed=0)
+    save_checkpoint(model, tmp_path / "seed0")
+    results = probe.probe(tmp_path / "seed0", samples=32, newest=20, near=-1.0, seed=0)
     for part in ("buffer", "newest"):
         assert 0.0 <= results[part]["negative"] <= 1.0 and results[part]["sigma"] > 0
     lines = probe.table({"seed0": results})
     assert len(lines) == 3 and lines[2].startswith("| seed0 | ")
+    with pytest.raises(SystemExit, match="no complete checkpoint"):
+        probe.probe(tmp_path, samples=32, newest=20, near=-1.0, seed=0)

@@ -87,14 +87,14 @@ def latest_checkpoint(folder: str | Path) -> Checkpoint | None:
 
 
 def load_checkpoint(
-    algo: type[OffPolicyAlgorithm], checkpoint: Checkpoint, env: GymEnv, device: str = "auto"
+    algo: type[OffPolicyAlgorithm], checkpoint: Checkpoint, env: GymEnv | None, device: str = "auto"
 ) -> OffPolicyAlgorithm:
     """Rebuild a model from a checkpoint, replay buffer included, to continue with
     ``model.learn(total - model.num_timesteps, reset_num_timesteps=False)``.
 
     :param algo: the model's class
     :param checkpoint: from :func:`latest_checkpoint`
-    :param env: the training env
+    :param env: the training env; None reads the model and its buffer without one (to inspect, not to train)
     :param device: torch device
     :return: the model, at ``checkpoint.agent_steps``
     """
