@@ -1,4 +1,5 @@
-"""``critic_input="rms"``: the Q-networks read z / rms(z) (docs/learning.md section 1ae)."""
+"""``critic_input``: the Q-networks read z / rms(z) (``"rms"``, docs/learning.md section 1ae) or z over
+one running rms of the training batches (``"running_rms"``, section 1au)."""
 
 import math
 
@@ -55,5 +56,45 @@ def test_trains_reaches_the_encoder_and_survives_save_load(algo, tmp_path):
 
 
 def test_unknown_critic_input_names_the_choices():
-    with pytest.raises(ValueError, match=r"critic_input.*'embedding'.*'rms'"):
+    with pytest.raises(ValueError, match=r"critic_input.*'embedding'.*'rms'.*'running_rms'"):
         tiny(critic_input="norm")
+
+
+def test_running_rms_divides_every_state_by_one_scale_from_the_training_batches():
+    policy = tiny(critic_input="running_rms").policy
+    n = policy.critic.q_networks[0][0].in_features - 1
+    assert float(policy.critic_ms) == 1.0  # the final LayerNorm's mean square at its initial gain
+    batch = torch.full((4, n), 3.0)  # mean square 9
+    policy.observe_embedding(batch)
+    expected_ms = 0.99 * 1.0 + 0.01 * 9.0
+    assert float(policy.critic_ms) == pytest.approx(expected_ms)
+    z = torch.zeros(2, n)
+    z[0, :2] = torch.tensor([3.0, 4.0])
+    z[1] = 2.0
+    actions = torch.tensor([[0.5], [-0.5]])
+    by_hand = z / math.sqrt(expected_ms)  # one scale for both states: each keeps its own norm
+    expected = [q_net(torch.cat([by_hand, actions], 1)) for q_net in policy.critic.q_networks]
+    for q, want in zip(policy.q_values(policy.critic, z, actions), expected):
+        torch.testing.assert_close(q, want, rtol=1e-5, atol=1e-6)
+    # a constant for the gradient: z's gradient is the Q-networks' input gradient divided by the scale
+    z.requires_grad_(True)
+    policy.min_q(policy.critic, z, actions).sum().backward()
+    q_in = torch.cat([by_hand, actions], 1).requires_grad_(True)
+    torch.min(torch.cat([q_net(q_in) for q_net in policy.critic.q_networks], 1), 1)[0].sum().backward()
+    torch.testing.assert_close(z.grad, q_in.grad[:, :n] / math.sqrt(expected_ms))
+
+
+def test_running_rms_follows_training_and_is_saved(tmp_path):
+    model = tiny(RAPSAC, critic_input="running_rms")
+    model.learn(64)
+    obs = model.replay_buffer.sample(4).observations
+    assert float(model.policy.critic_ms) != 1.0  # the training batches moved it
+    model.save(tmp_path / "m")
+    loaded = RAPSAC.load(tmp_path / "m", device="cpu")
+    assert float(loaded.policy.critic_ms) == float(model.policy.critic_ms)
+    z = model.policy.embed(obs)
+    actions = torch.zeros(4, 1)
+    torch.testing.assert_close(
+        loaded.policy.min_q(loaded.policy.critic, z, actions),
+        model.policy.min_q(model.policy.critic, z, actions),
+    )

@@ -401,6 +401,7 @@ class MetricSAC(SAC):
         discounts = data.discounts if getattr(data, "discounts", None) is not None else self.gamma
         needs_z_target = self.objective is not None and self.objective.needs_target_embedding
         trunk_all, z_all = self.policy.trunk_and_embed(self._augmented(data.observations))
+        self.policy.observe_embedding(z_all)  # before any Q-value: one critic scale for the whole step
         with th.no_grad():
             next_obs = self._augmented(data.next_observations)
             # s' and s in a pass each: on a CPU one pass over both is slower than two, its activations

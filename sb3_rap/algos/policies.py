@@ -7,7 +7,9 @@ critic has its own target encoder phi_bar, soft-updated with its own rate (tau_p
 Linear -> LayerNorm head over the critic's trunk (the conv layers), trained by the actor loss;
 ``"shared"`` gives the actor the critic's embedding phi(s) itself, detached.
 ``critic_input="rms"`` gives the Q-networks z / rms(z), the embedding without its scale (an option,
-docs/learning.md section 1ae); the objective and the diagnostics read z itself.
+docs/learning.md section 1ae); ``"running_rms"`` gives them z over one running rms shared by every state,
+which takes out the embedding's global growth and keeps each state's scale (an option, section 1au); the
+objective and the diagnostics read z itself.
 SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
 extractor), so the wiring is owned here.
 """
@@ -33,6 +35,8 @@ from sb3_rap.validation import POLICY_RULES, Rule, as_pair, check_call
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
 RMS_EPS = 1e-6  # in rms(z) of critic_input="rms", as LayerNorm's eps: no division by a zero embedding
+# critic_input="running_rms": weight of the past in the running mean square of z, as the objectives' moments
+CRITIC_MS_MOMENTUM = 0.99
 
 
 @contextlib.contextmanager
@@ -101,12 +105,15 @@ class MetricSACPolicy(SACPolicy):
     :param n_critics: number of Q-networks (clipped double Q: 2)
     :param actor_encoder: "tied" (the released code's, default): the actor's own Linear -> LayerNorm head
         over the critic's trunk, read without gradient; "shared": the critic's embedding, detached
+    :param critic_input: what the Q-networks read: "embedding" (z, default), "rms" (z / rms(z) per state) or
+        "running_rms" (z over the running rms of the training batches' z, one scale for every state)
     """
 
     argument_rules: ClassVar[dict[str, Rule]] = POLICY_RULES
     actor: BoundedActor
     encoder: BaseFeaturesExtractor
     encoder_target: BaseFeaturesExtractor
+    critic_ms: th.Tensor  # a buffer, with critic_input="running_rms" only
 
     def __init__(
         self,
@@ -188,6 +195,9 @@ class MetricSACPolicy(SACPolicy):
         self.critic_target = self.make_critic(features_extractor=self.encoder_target)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.set_training_mode(False)
+        if self.critic_input == "running_rms":
+            # mean square of z over training batches; 1 is the final LayerNorm's at its initial gain
+            self.register_buffer("critic_ms", th.ones(()))
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> BoundedActor:
         kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
@@ -240,8 +250,17 @@ class MetricSACPolicy(SACPolicy):
         if self.critic_input == "rms":
             rms = features.float().pow(2).mean(1, keepdim=True).add(RMS_EPS).sqrt()
             features = features / rms.to(features.dtype)
+        elif self.critic_input == "running_rms":
+            features = features / self.critic_ms.add(RMS_EPS).sqrt().to(features.dtype)
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
+
+    def observe_embedding(self, z: th.Tensor) -> None:
+        """One training batch's phi(s) into the running mean square that ``critic_input="running_rms"``
+        divides by (a constant for the gradient); nothing for the other inputs."""
+        if self.critic_input == "running_rms":
+            batch_ms = z.detach().float().pow(2).mean()
+            self.critic_ms.mul_(CRITIC_MS_MOMENTUM).add_((1 - CRITIC_MS_MOMENTUM) * batch_ms)
 
     def min_q(self, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Clipped double Q: the minimum over the Q-networks, (B, 1)."""
