@@ -30,13 +30,12 @@ from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
 from sb3_rap.nn.encoders import PixelEncoder, TiedActorEncoder, TrunkEncoder, VectorEncoder
+from sb3_rap.nn.running_mean import update_running_mean
 from sb3_rap.validation import POLICY_RULES, Rule, as_pair, check_call
 
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
 RMS_EPS = 1e-6  # in rms(z) of critic_input="rms", as LayerNorm's eps: no division by a zero embedding
-# critic_input="running_rms": weight of the past in the running mean square of z, as the objectives' moments
-CRITIC_MS_MOMENTUM = 0.99
 
 
 @contextlib.contextmanager
@@ -196,7 +195,8 @@ class MetricSACPolicy(SACPolicy):
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.set_training_mode(False)
         if self.critic_input == "running_rms":
-            # mean square of z over training batches; 1 is the final LayerNorm's at its initial gain
+            # mean square of z over training batches, as the objectives' moments; it starts at 1, the final
+            # LayerNorm's at its initial gain (so never the "nothing seen" of update_running_mean)
             self.register_buffer("critic_ms", th.ones(()))
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> BoundedActor:
@@ -259,8 +259,7 @@ class MetricSACPolicy(SACPolicy):
         """One training batch's phi(s) into the running mean square that ``critic_input="running_rms"``
         divides by (a constant for the gradient); nothing for the other inputs."""
         if self.critic_input == "running_rms":
-            batch_ms = z.detach().float().pow(2).mean()
-            self.critic_ms.mul_(CRITIC_MS_MOMENTUM).add_((1 - CRITIC_MS_MOMENTUM) * batch_ms)
+            update_running_mean(self.critic_ms, z.detach().float().pow(2).mean())
 
     def min_q(self, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Clipped double Q: the minimum over the Q-networks, (B, 1)."""

@@ -11,6 +11,7 @@ from sb3_rap.nn.distances import per_dim_gaussian_w2, rap_distance_parts
 from sb3_rap.nn.heads import HIDDEN, SIGMA_BOUNDS, DynamicsHead, RewardHead
 from sb3_rap.nn.losses import RAP_FORMS, gaussian_nll, rap_loss, rap_target, signed_root
 from sb3_rap.nn.metric_units import MetricUnits
+from sb3_rap.nn.running_mean import update_running_mean
 from sb3_rap.objectives.base import AuxiliaryObjective, DiagnosticBatch, MetricBatch, random_pairs
 
 NEXT_STATE_DISTANCES = ("rap", "w2")
@@ -197,7 +198,7 @@ class RAPObjective(AuxiliaryObjective):
         the rewards' size relative to 0 is part of the metric (docs/learning.md section 1f).
         """
         if self.training:
-            self._update_running_mean(self.reward_ms, rewards.float().pow(2).mean())
+            update_running_mean(self.reward_ms, rewards.float().pow(2).mean())
             self.auto_gamma.fill_(gamma)
 
     def diagnostics(self, batch: DiagnosticBatch) -> dict[str, float]:
@@ -271,16 +272,8 @@ class RAPObjective(AuxiliaryObjective):
         """Running std of the batch rewards (exponential average of the variance; the first batch's
         variance to start), updated in training mode only; the std is floored at 1e-4 for constant rewards."""
         if self.training:
-            self._update_running_mean(self.reward_var, rewards.float().var())
+            update_running_mean(self.reward_var, rewards.float().var())
         return self.reward_var.clamp_min(1e-8).sqrt()
-
-    @staticmethod
-    def _update_running_mean(buffer: Tensor, value: Tensor, momentum: float = 0.99) -> None:
-        """``buffer <- momentum * buffer + (1 - momentum) * value``, or ``value`` while the buffer is
-        still negative (nothing seen yet)."""
-        with torch.no_grad():
-            averaged = momentum * buffer + (1 - momentum) * value
-            buffer.copy_(torch.where(buffer < 0, value, averaged))
 
     def forward(self, batch: MetricBatch) -> tuple[Tensor, dict[str, Tensor]]:
         z = batch.z
