@@ -1,5 +1,6 @@
-"""``critic_input``: the Q-networks read z / rms(z) (``"rms"``, docs/learning.md section 1ae) or z over
-one running rms of the training batches (``"running_rms"``, section 1au)."""
+"""``critic_input``: the Q-networks read z over one running rms of the training batches
+(``"running_rms"``, the default since docs/learning.md section 1aw), z itself (``"embedding"``, the presets
+"paper" and "official") or z / rms(z) (``"rms"``, section 1ae)."""
 
 import math
 
@@ -7,7 +8,7 @@ import pytest
 import torch
 
 from conftest import TinyImageEnv
-from peers_helpers import tiny_kwargs
+from peers_helpers import ALGOS, tiny_kwargs
 from sb3_rap import RAPSAC, PixelSAC
 
 
@@ -97,4 +98,32 @@ def test_running_rms_follows_training_and_is_saved(tmp_path):
     torch.testing.assert_close(
         loaded.policy.min_q(loaded.policy.critic, z, actions),
         model.policy.min_q(model.policy.critic, z, actions),
+    )
+
+
+@pytest.mark.parametrize("algo", ALGOS, ids=lambda a: a.__name__)
+def test_every_metric_sac_reads_the_running_scale_by_default(algo):
+    assert algo("CnnPolicy", TinyImageEnv(), **tiny_kwargs(algo)).policy.critic_input == "running_rms"
+
+
+@pytest.mark.parametrize("preset", ["paper", "official"])
+def test_the_literal_presets_feed_z_itself_unless_told_otherwise(preset):
+    kwargs = tiny_kwargs(RAPSAC, preset=preset)
+    assert RAPSAC("CnnPolicy", TinyImageEnv(), **kwargs).policy.critic_input == "embedding"
+    kwargs["policy_kwargs"] = {**kwargs["policy_kwargs"], "critic_input": "running_rms"}
+    assert RAPSAC("CnnPolicy", TinyImageEnv(), **kwargs).policy.critic_input == "running_rms"
+
+
+@pytest.mark.parametrize("algo", [RAPSAC, PixelSAC])
+def test_a_model_saved_while_the_critic_read_z_loads_as_it_was_saved(algo, tmp_path):
+    old = tiny(algo, critic_input="embedding")
+    old.learn(64)
+    del old.policy_kwargs["critic_input"]  # as saved before the default changed: no key, no running scale
+    old.save(tmp_path / "m")
+    loaded = algo.load(tmp_path / "m", device="cpu")
+    assert loaded.policy.critic_input == "embedding"
+    z = old.policy.embed(old.replay_buffer.sample(4).observations)
+    actions = torch.zeros(4, 1)
+    torch.testing.assert_close(
+        loaded.policy.min_q(loaded.policy.critic, z, actions), old.policy.min_q(old.policy.critic, z, actions)
     )

@@ -305,16 +305,23 @@ class MetricSAC(SAC):
         super().set_parameters(params, exact_match=exact_match, device=device)
 
     def _match_saved(self, params: dict[str, Any]) -> None:
-        """A model saved with the actor on the critic's embedding and no ``actor_encoder`` in its
-        policy_kwargs (saved before the option existed) is rebuilt with ``actor_encoder="shared"``.
+        """A model saved before one of its options' defaults existed is rebuilt in the form it was saved
+        in: with the actor on the critic's embedding and no ``actor_encoder`` in its policy_kwargs, with
+        ``actor_encoder="shared"``; with no running scale for the critic and no ``critic_input`` in them
+        (saved while the critic read z), with ``critic_input="embedding"``.
 
         :param params: the saved state dicts, by name"""
+        saved = params.get("policy", {})
         own = "actor.features_extractor."
-        saved_shared = any(
-            k.startswith(own) and not k.startswith(own + "head.") for k in params.get("policy", {})
-        )
-        if saved_shared and self.policy.actor_encoder == "tied":
-            self.policy_kwargs = {**self.policy_kwargs, "actor_encoder": "shared"}
+        match = {}
+        if self.policy.actor_encoder == "tied" and any(
+            k.startswith(own) and not k.startswith(own + "head.") for k in saved
+        ):
+            match["actor_encoder"] = "shared"
+        if self.policy.critic_input == "running_rms" and saved and "critic_ms" not in saved:
+            match["critic_input"] = "embedding"
+        if match:
+            self.policy_kwargs = {**self.policy_kwargs, **match}
             self._setup_model()
 
     def learn(  # noqa: PYI019 - typing.Self is Python 3.11+ (python_requires >=3.10)

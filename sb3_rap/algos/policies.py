@@ -6,9 +6,10 @@ critic has its own target encoder phi_bar, soft-updated with its own rate (tau_p
 ``actor_encoder="tied"`` (the released code's wiring, the default) gives the actor its own
 Linear -> LayerNorm head over the critic's trunk (the conv layers), trained by the actor loss;
 ``"shared"`` gives the actor the critic's embedding phi(s) itself, detached.
-``critic_input="rms"`` gives the Q-networks z / rms(z), the embedding without its scale (an option,
-docs/learning.md section 1ae); ``"running_rms"`` gives them z over one running rms shared by every state,
-which takes out the embedding's global growth and keeps each state's scale (an option, section 1au); the
+``critic_input="running_rms"`` (the default, ours: docs/learning.md sections 1au-1aw) gives the Q-networks
+z over one running rms shared by every state, which takes out the embedding's global growth and keeps each
+state's scale; ``"embedding"`` gives them z itself (the paper's and the released code's, RAPSAC's presets
+"paper" and "official"); ``"rms"`` z / rms(z), the embedding without its scale (an option, section 1ae). The
 objective and the diagnostics read z itself.
 SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
 extractor), so the wiring is owned here.
@@ -104,8 +105,8 @@ class MetricSACPolicy(SACPolicy):
     :param n_critics: number of Q-networks (clipped double Q: 2)
     :param actor_encoder: "tied" (the released code's, default): the actor's own Linear -> LayerNorm head
         over the critic's trunk, read without gradient; "shared": the critic's embedding, detached
-    :param critic_input: what the Q-networks read: "embedding" (z, default), "rms" (z / rms(z) per state) or
-        "running_rms" (z over the running rms of the training batches' z, one scale for every state)
+    :param critic_input: what the Q-networks read: "running_rms" (z over the running rms of the training
+        batches' z, one scale for every state; default), "embedding" (z) or "rms" (z / rms(z) per state)
     """
 
     argument_rules: ClassVar[dict[str, Rule]] = POLICY_RULES
@@ -129,7 +130,7 @@ class MetricSACPolicy(SACPolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         actor_encoder: str = "tied",
-        critic_input: str = "embedding",
+        critic_input: str = "running_rms",
         **sac_kwargs: Any,
     ) -> None:
         check_call(MetricSACPolicy, self, locals())

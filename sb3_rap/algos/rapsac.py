@@ -40,6 +40,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
     metric_units="fitted",
     heads_train_encoder=False,
+    critic_input="running_rms",  # the policy's; the presets below feed z itself, as the paper and code do
 )
 PRESETS: dict[str, dict[str, Any]] = {
     "default": _DEFAULT_PRESET,
@@ -52,6 +53,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "next_state_encoder": "online",
         "residual_dynamics": False,
         "metric_units": "fixed",
+        "critic_input": "embedding",
     },
     "official": {
         **_DEFAULT_PRESET,
@@ -69,6 +71,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "residual_dynamics": False,
         "metric_units": "fixed",
         "heads_train_encoder": True,
+        "critic_input": "embedding",
     },
 }
 
@@ -98,14 +101,18 @@ class RAPSAC(MetricSAC):
     transition leads to the absorbing state (``absorbing_terminals``, section 1c). The reward and
     dynamics heads are trained by their NLLs alone, as Algorithm 1's steps 6-7 write it
     (``heads_train_encoder=False``): through the encoder they cost RAPSAC its lead under a distractor
-    (section 1p).
+    (section 1p). The Q-networks read z over one running rms of the training batches (the policy's
+    ``critic_input="running_rms"``, every ``MetricSAC``'s default): the RAP term grows the embedding's norms,
+    and read as they are they enlarged the critic's steps (sections 1ae, 1au-1aw).
     ``preset="paper"`` is Eq. 15 as printed (k = 1e-5, the square, Algorithm 1's separate step,
-    alpha_RAP = 0.5, the heads trained by their NLLs alone), the prediction from the online phi(s) that
-    the same loss trains; on Pendulum it learned, peaked and then collapsed (docs/learning.md).
+    alpha_RAP = 0.5, the heads trained by their NLLs alone, the critic reading z itself), the prediction
+    from the online phi(s) that the same loss trains; on Pendulum it learned, peaked and then collapsed
+    (docs/learning.md).
     ``preset="official"`` follows the authors' released code: angle weight 1e-6, per-dimension W2
     next-state term, Huber RAP and critic losses, reward std capped at 1, reward NLL weight 0.5,
-    critic gradient clipping at 40, the separate step with alpha_RAP = 0.5. An argument left at None takes its preset value; an
-    explicit one overrides it.
+    critic gradient clipping at 40, the separate step with alpha_RAP = 0.5, the critic reading z itself. An
+    argument left at None takes its preset value; an explicit one (``critic_input`` in ``policy_kwargs``
+    included) overrides it.
 
     :param policy: "CnnPolicy", "MlpPolicy" or a policy class
     :param env: environment or its id
@@ -207,12 +214,18 @@ class RAPSAC(MetricSAC):
             heads_train_encoder=heads_train_encoder,
         )
         resolved = {k: PRESETS[preset][k] if v is None else v for k, v in given.items()}
+        # the preset's critic input, unless policy_kwargs name one
+        policy_kwargs = {
+            "critic_input": PRESETS[preset]["critic_input"],
+            **(kwargs.pop("policy_kwargs", None) or {}),
+        }
         super().__init__(
             policy,
             env,
             critic_loss=resolved.pop("critic_loss"),
             max_grad_norm=resolved.pop("max_grad_norm"),
             aux_update=resolved.pop("aux_update"),
+            policy_kwargs=policy_kwargs,
             _init_setup_model=False,
             **kwargs,
         )
