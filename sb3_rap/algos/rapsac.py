@@ -25,6 +25,7 @@ from sb3_rap.validation import RAPSAC_RULES, OneOf, Rule, as_pair, check_call, k
 # "official": the authors' released code.
 RAP_DEFAULTS = keyword_defaults(RAPObjective)
 SAC_DEFAULTS = keyword_defaults(MetricSAC)
+POLICY_DEFAULTS = keyword_defaults(MetricSACPolicy)
 _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaults, where not named
     rap_coef=0.1,
     angle_weight=RAP_DEFAULTS["angle_weight"],
@@ -40,7 +41,7 @@ _DEFAULT_PRESET: dict[str, Any] = dict(  # RAPObjective's and MetricSAC's defaul
     residual_dynamics=RAP_DEFAULTS["residual_dynamics"],
     metric_units="fitted",
     heads_train_encoder=False,
-    critic_input="running_rms",  # the policy's; the presets below feed z itself, as the paper and code do
+    critic_input=POLICY_DEFAULTS["critic_input"],  # the presets below feed z itself, as the paper and code do
 )
 PRESETS: dict[str, dict[str, Any]] = {
     "default": _DEFAULT_PRESET,
