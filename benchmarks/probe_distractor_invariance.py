@@ -1,21 +1,26 @@
-"""Probe: does a trained pixel model's embedding ignore the distractor pendulum?
+"""Probe: does a trained pixel model's embedding ignore what the agent does not control?
 
 The paper's claim for a behavioural metric is that states which differ only in what neither the
 rewards nor the dynamics of the agent depend on are embedded close together. This probe builds such
-pairs on ``PixelPendulum-natural-distractor-v0``'s held-out footage: two copies of one episode (same
-seed: same footage, same agent, same actions) in which the second copy's distractor gets another angle,
-velocity and pivot (*distractor pairs*); and, as the yardstick, two copies in which the second copy's
-agent pendulum gets another angle and velocity (*agent pairs*). For each model it prints, over the pairs
-of ``--episodes`` episodes of ``--steps`` random actions:
+pairs on a pixel Pendulum's held-out footage: copies of one episode (same seed: same footage, same
+agent, same actions) in which the second copy changes one thing:
 
-- the mean Euclidean distance of the embeddings phi(s) over distractor pairs, relative to agent pairs;
+- *background pairs*: the background plays another clip of the held-out footage, at a random frame;
+- *distractor pairs* (a ``*-distractor-v0`` task only): the distractors get another angle, velocity and
+  pivot;
+- *agent pairs*, the yardstick: the agent's own pendulum gets another angle and velocity.
+
+For each model and each kind of pair but the yardstick it prints, over the pairs of ``--episodes``
+episodes of ``--steps`` random actions:
+
+- the mean Euclidean distance of the embeddings phi(s) over those pairs, relative to agent pairs;
 - the same for the angle between the embeddings, and for the actor's input (its head over the trunk);
-- the mean |Q(s, a) - Q(s', a)| of the critic (clipped double Q, at the action taken) over distractor
-  pairs, relative to agent pairs.
+- the mean |Q(s, a) - Q(s', a)| of the critic (clipped double Q, at the action taken), relative to
+  agent pairs.
 
-A ratio of 0 is an embedding (or critic) blind to the distractor, 1 one that moves as much for the
-distractor as for the agent's own state (docs/learning.md section 1o). The task is read from each
-model's path and must have a distractor.
+A ratio of 0 is an embedding (or critic) blind to the change, 1 one that moves as much for it as for
+the agent's own state (docs/learning.md sections 1o and 1az). The task is read from each model's path;
+``--out`` also writes the ratios as JSON, ``--figure`` plots them per method.
 
     python benchmarks/probe_distractor_invariance.py \
         results/bench_learning/distractor/runs/PixelPendulum-natural-distractor-v0/*/seed0.zip
@@ -23,38 +28,54 @@ model's path and must have a distractor.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import torch as th
 
 import sb3_rap.envs  # noqa: F401  (registers the ids)
-from bench_learning import PIXEL_ENV, load_saved_model, saved_models_parser, task_of
+from bench_learning import PIXEL_ENV, load_saved_model, method_folder, saved_models_parser, task_of
+from sb3_rap.envs.backgrounds import NaturalVideo
 from sb3_rap.nn.distances import angle
 
 
+def other_clip(video: NaturalVideo, shown: str, rng: np.random.Generator) -> None:
+    """Switch ``video`` to a random clip other than ``shown``, at a random frame (the clip then plays on
+    without drawing from the env's distraction stream, so the copies' streams stay equal)."""
+    others = [clip for clip in video.footage if clip[0] != shown]
+    if not others:
+        raise SystemExit("the held-out footage has one clip: background pairs need two")
+    _, video._frames = others[rng.integers(len(others))]
+    video._t = int(rng.integers(len(video._frames)))
+
+
 def paired_observations(task: str, episodes: int, steps: int) -> dict[str, np.ndarray]:
-    """The observations of the base copies and of the two kinds of altered copies, and the actions."""
+    """The observations of the base copies and of each kind of altered copy, and the actions."""
     rng = np.random.default_rng(0)
-    copies = {
-        name: gym.make(task, split="eval", **PIXEL_ENV[task]).unwrapped
-        for name in ("base", "distractor", "agent")
+    clips = np.random.default_rng(1)  # its own stream: the distractor and agent pairs of section 1o stay
+    base = gym.make(task, split="eval", **PIXEL_ENV[task]).unwrapped
+    if not isinstance(base._background, NaturalVideo):
+        raise SystemExit(f"{task} has no natural-video background: pass models trained on a *-natural* task")
+    kinds = ("background", "distractor", "agent") if base._distractors else ("background", "agent")
+    copies = {"base": base} | {
+        name: gym.make(task, split="eval", **PIXEL_ENV[task]).unwrapped for name in kinds
     }
-    if not copies["base"]._distractors:
-        raise SystemExit(f"{task} has no distractor: pass models trained on a *-distractor-v0 task")
     out: dict[str, list] = {name: [] for name in (*copies, "actions")}
     for episode in range(episodes):
         for env in copies.values():
             env.reset(seed=700 + episode)
-        for mine in copies["distractor"]._distractors:
-            mine.state = rng.uniform([-np.pi, -1.0], [np.pi, 1.0])
-        copies["distractor"]._pivots = rng.uniform(
-            0, copies["base"].image_size - 1, copies["base"]._pivots.shape
-        )
+        if "distractor" in copies:
+            for mine in copies["distractor"]._distractors:
+                mine.state = rng.uniform([-np.pi, -1.0], [np.pi, 1.0])
+            copies["distractor"]._pivots = rng.uniform(0, base.image_size - 1, base._pivots.shape)
         copies["agent"]._pendulum.state = rng.uniform([-np.pi, -1.0], [np.pi, 1.0])
-        for step in range(copies["base"]._stack.k + steps):  # the same actions in every copy
+        other_clip(copies["background"]._background, base._background_name, clips)
+        for step in range(base._stack.k + steps):  # the same actions in every copy
             action = rng.uniform(-1.0, 1.0, size=(1,)).astype(np.float32)
             observations = {name: env.step(action)[0] for name, env in copies.items()}
-            if step >= copies["base"]._stack.k:  # the stacks hold only frames after the change
+            if step >= base._stack.k:  # the stacks hold only frames after the change
                 for name, obs in observations.items():
                     out[name].append(obs)
                 out["actions"].append(action)
@@ -68,42 +89,83 @@ def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.
         return {"z": z.float(), "actor input": model.policy.actor_features(trunk, z).float(), "Q": q}
 
 
+def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, float]:
+    """How far each view moves from the base copies to the altered ones, averaged over the pairs."""
+    return {
+        "distance": float((base["z"] - other["z"]).norm(dim=1).mean()),
+        "angle": float(angle(base["z"], other["z"]).mean()),
+        "actor": float((base["actor input"] - other["actor input"]).norm(dim=1).mean()),
+        "Q": float((base["Q"] - other["Q"]).abs().mean()),
+    }
+
+
+def plot_ratios(records: list[dict], path: Path) -> Path:
+    """One panel per task and kind of pair: each method's ratios over its seeds, phi(s)'s distance as
+    filled dots and the critic's |Q difference| as open ones."""
+    import matplotlib.pyplot as plt
+
+    from sb3_rap.experiments.methods import display_name, method_order
+    from sb3_rap.experiments.plots import save_figure
+
+    panels = sorted({(r["task"], r["pairs"]) for r in records})
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 3.8), squeeze=False)
+    for ax, (task, kind) in zip(axes[0], panels):
+        mine = [r for r in records if (r["task"], r["pairs"]) == (task, kind)]
+        methods = method_order(sorted({r["method"] for r in mine}))
+        for x, method in enumerate(methods):
+            ratios = [r["ratios"] for r in mine if r["method"] == method]
+            jitter = np.linspace(-0.12, 0.12, len(ratios))
+            ax.scatter(x + jitter, [r["distance"] for r in ratios], color="C0", s=18)
+            ax.scatter(x + jitter, [r["Q"] for r in ratios], facecolors="none", edgecolors="C3", s=18)
+        ax.set_xticks(range(len(methods)), [display_name(m) for m in methods], rotation=30, ha="right")
+        ax.set(title=f"{task}\n{kind} pairs / agent pairs", ylim=(0, None), ylabel="ratio (0: blind to it)")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0, 0].scatter([], [], color="C0", s=18, label="distance of phi(s)")
+    axes[0, 0].scatter([], [], facecolors="none", edgecolors="C3", s=18, label="|Q difference|")
+    axes[0, 0].legend(fontsize=8)
+    return save_figure(fig, path, dpi=100)
+
+
 def main() -> None:
     parser = saved_models_parser(__doc__)
     parser.add_argument("--episodes", type=int, default=32)
     parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument(
+        "--out", type=Path, help="also write the ratios here (JSON, one record a model and kind)"
+    )
     args = parser.parse_args()
     th.set_num_threads(1)
     print(
-        "| model | distance of phi(s): distractor / agent pairs | angle of phi(s) | distance of the actor's input "
+        "| model | pairs | distance of phi(s): these / agent pairs | angle of phi(s) | distance of the actor's input "
         "| \\|Q difference\\| |"
     )
-    print("| --- | --- | --- | --- | --- |")
-    data = {}
+    print("| --- | --- | --- | --- | --- | --- |")
+    data, records = {}, []
     for path in args.models:
         task = task_of(path)
         if task not in data:
             data[task] = paired_observations(task, args.episodes, args.steps)
         pairs = data[task]
         model = load_saved_model(path)
-        base, moved = views(model, pairs["base"], pairs["actions"]), {}
-        for name in ("distractor", "agent"):
-            other = views(model, pairs[name], pairs["actions"])
-            moved[name] = {
-                "distance": (base["z"] - other["z"]).norm(dim=1).mean(),
-                "angle": angle(base["z"], other["z"]).mean(),
-                "actor": (base["actor input"] - other["actor input"]).norm(dim=1).mean(),
-                "Q": (base["Q"] - other["Q"]).abs().mean(),
-            }
-        cells = [
-            f"{float(moved['distractor'][k] / moved['agent'][k]):.2f} "
-            f"({float(moved['distractor'][k]):.3g} / {float(moved['agent'][k]):.3g})"
-            for k in ("distance", "angle", "actor", "Q")
-        ]
-        print(
-            f"| {path.parent.name} seed {path.stem.removeprefix('seed')} | " + " | ".join(cells) + " |",
-            flush=True,
-        )
+        base = views(model, pairs["base"], pairs["actions"])
+        moved = {
+            name: moves(base, views(model, pairs[name], pairs["actions"]))
+            for name in pairs
+            if name not in ("base", "actions")
+        }
+        for kind in (name for name in moved if name != "agent"):
+            ratios = {k: moved[kind][k] / moved["agent"][k] for k in moved[kind]}
+            cells = [f"{ratios[k]:.2f} ({moved[kind][k]:.3g} / {moved['agent'][k]:.3g})" for k in ratios]
+            name = f"{method_folder(path).name} seed {path.stem.removeprefix('seed')}"
+            print(f"| {name} | {kind} | " + " | ".join(cells) + " |", flush=True)
+            records.append(
+                {"model": str(path), "task": task, "method": method_folder(path).name, "seed": path.stem}
+                | {"pairs": kind, "ratios": ratios, "moves": moved[kind], "agent": moved["agent"]}
+            )
+    if args.out:
+        args.out.write_text(json.dumps(records, indent=1))
+    if args.figure:
+        print(f"figure: {plot_ratios(records, args.figure)}")
 
 
 if __name__ == "__main__":
