@@ -366,7 +366,7 @@ POLICY_RULES: dict[str, Rule] = {
     "optimizer_kwargs": optional(MAPPING),
     "n_critics": POSITIVE_INT,
     "actor_encoder": OneOf(("tied", "shared")),
-    "critic_input": OneOf(("embedding", "rms", "running_rms")),
+    "critic_input": OneOf(("embedding", "rms", "running_rms", "coordinate_rms")),
     "use_sde": Either((OneOf((False,)),), "False (gSDE is not supported)"),
     "log_std_init": Real(),
     "use_expln": FLAG,

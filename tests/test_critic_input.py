@@ -1,6 +1,7 @@
 """``critic_input``: the Q-networks read z over one running rms of the training batches
 (``"running_rms"``, the default since docs/learning.md section 1aw), z itself (``"embedding"``, the presets
-"paper" and "official") or z / rms(z) (``"rms"``, section 1ae)."""
+"paper" and "official"), z / rms(z) (``"rms"``, section 1ae) or each coordinate of z over its own running rms
+(``"coordinate_rms"``, section 1az)."""
 
 import math
 
@@ -57,7 +58,9 @@ def test_trains_reaches_the_encoder_and_survives_save_load(algo, tmp_path):
 
 
 def test_unknown_critic_input_names_the_choices():
-    with pytest.raises(ValueError, match=r"critic_input.*'embedding'.*'rms'.*'running_rms'"):
+    with pytest.raises(
+        ValueError, match=r"critic_input.*'embedding'.*'rms'.*'running_rms'.*'coordinate_rms'"
+    ):
         tiny(critic_input="norm")
 
 
@@ -85,14 +88,37 @@ def test_running_rms_divides_every_state_by_one_scale_from_the_training_batches(
     torch.testing.assert_close(z.grad, q_in.grad[:, :n] / math.sqrt(expected_ms))
 
 
-def test_running_rms_follows_training_and_is_saved(tmp_path):
-    model = tiny(RAPSAC, critic_input="running_rms")
+def test_coordinate_rms_divides_each_coordinate_by_its_own_scale_from_the_training_batches():
+    policy = tiny(critic_input="coordinate_rms").policy
+    n = policy.critic.q_networks[0][0].in_features - 1
+    torch.testing.assert_close(policy.critic_ms, torch.ones(n))
+    batch = torch.ones(2, n)
+    batch[:, 0] = torch.tensor([3.0, -5.0])  # coordinate 0's mean square 17, every other's 1
+    policy.observe_embedding(batch)
+    expected_ms = torch.ones(n)
+    expected_ms[0] = 0.99 * 1.0 + 0.01 * 17.0
+    torch.testing.assert_close(policy.critic_ms, expected_ms)
+    z = torch.zeros(2, n)
+    z[0, :2] = torch.tensor([3.0, 4.0])
+    z[1] = 2.0
+    actions = torch.tensor([[0.5], [-0.5]])
+    by_hand = z.clone()
+    by_hand[:, 0] /= math.sqrt(0.99 + 0.17)  # only the coordinate that grew is scaled down
+    expected = [q_net(torch.cat([by_hand, actions], 1)) for q_net in policy.critic.q_networks]
+    for q, want in zip(policy.q_values(policy.critic, z, actions), expected):
+        torch.testing.assert_close(q, want, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("critic_input", ["running_rms", "coordinate_rms"])
+def test_running_scales_follow_training_and_are_saved(critic_input, tmp_path):
+    model = tiny(RAPSAC, critic_input=critic_input)
     model.learn(64)
     obs = model.replay_buffer.sample(4).observations
-    assert float(model.policy.critic_ms) != 1.0  # the training batches moved it
+    assert not torch.all(model.policy.critic_ms == 1.0)  # the training batches moved it
     model.save(tmp_path / "m")
     loaded = RAPSAC.load(tmp_path / "m", device="cpu")
-    assert float(loaded.policy.critic_ms) == float(model.policy.critic_ms)
+    assert loaded.policy.critic_input == critic_input
+    torch.testing.assert_close(loaded.policy.critic_ms, model.policy.critic_ms, rtol=0, atol=0)
     z = model.policy.embed(obs)
     actions = torch.zeros(4, 1)
     torch.testing.assert_close(

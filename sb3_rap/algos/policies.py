@@ -9,8 +9,10 @@ Linear -> LayerNorm head over the critic's trunk (the conv layers), trained by t
 ``critic_input="running_rms"`` (the default, ours: docs/learning.md sections 1au-1aw) gives the Q-networks
 z over one running rms shared by every state, which takes out the embedding's global growth and keeps each
 state's scale; ``"embedding"`` gives them z itself (the paper's and the released code's, RAPSAC's presets
-"paper" and "official"); ``"rms"`` z / rms(z), the embedding without its scale (an option, section 1ae). The
-objective and the diagnostics read z itself.
+"paper" and "official"); ``"rms"`` z / rms(z), the embedding without its scale (an option, section 1ae);
+``"coordinate_rms"`` each coordinate of z over its own running rms (an option, section 1az: the RAP term
+stretches one coordinate, and one scale for all then shrinks the others). The objective and the
+diagnostics read z itself.
 SB3's ``share_features_extractor=True`` does the opposite (only the actor trains the shared
 extractor), so the wiring is owned here.
 """
@@ -37,6 +39,7 @@ from sb3_rap.validation import POLICY_RULES, Rule, as_pair, check_call
 # Table 2: actor log-std bounds.
 LOG_STD_BOUNDS = (-10.0, 2.0)
 RMS_EPS = 1e-6  # in rms(z) of critic_input="rms", as LayerNorm's eps: no division by a zero embedding
+RUNNING_INPUTS = ("running_rms", "coordinate_rms")  # the critic inputs over a running mean square
 
 
 @contextlib.contextmanager
@@ -106,14 +109,15 @@ class MetricSACPolicy(SACPolicy):
     :param actor_encoder: "tied" (the released code's, default): the actor's own Linear -> LayerNorm head
         over the critic's trunk, read without gradient; "shared": the critic's embedding, detached
     :param critic_input: what the Q-networks read: "running_rms" (z over the running rms of the training
-        batches' z, one scale for every state; default), "embedding" (z) or "rms" (z / rms(z) per state)
+        batches' z, one scale for every state; default), "coordinate_rms" (each coordinate of z over its own
+        running rms), "embedding" (z) or "rms" (z / rms(z) per state)
     """
 
     argument_rules: ClassVar[dict[str, Rule]] = POLICY_RULES
     actor: BoundedActor
     encoder: BaseFeaturesExtractor
     encoder_target: BaseFeaturesExtractor
-    critic_ms: th.Tensor  # a buffer, with critic_input="running_rms" only
+    critic_ms: th.Tensor  # a buffer, with critic_input="running_rms" (a scalar) or "coordinate_rms" (n,) only
 
     def __init__(
         self,
@@ -195,10 +199,11 @@ class MetricSACPolicy(SACPolicy):
         self.critic_target = self.make_critic(features_extractor=self.encoder_target)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.set_training_mode(False)
-        if self.critic_input == "running_rms":
+        if self.critic_input in RUNNING_INPUTS:
             # mean square of z over training batches, as the objectives' moments; it starts at 1, the final
             # LayerNorm's at its initial gain (so never the "nothing seen" of update_running_mean)
-            self.register_buffer("critic_ms", th.ones(()))
+            shape = () if self.critic_input == "running_rms" else (self.encoder.features_dim,)
+            self.register_buffer("critic_ms", th.ones(shape))
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> BoundedActor:
         kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
@@ -251,16 +256,20 @@ class MetricSACPolicy(SACPolicy):
         if self.critic_input == "rms":
             rms = features.float().pow(2).mean(1, keepdim=True).add(RMS_EPS).sqrt()
             features = features / rms.to(features.dtype)
-        elif self.critic_input == "running_rms":
+        elif self.critic_input in RUNNING_INPUTS:
             features = features / self.critic_ms.add(RMS_EPS).sqrt().to(features.dtype)
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
 
     def observe_embedding(self, z: th.Tensor) -> None:
         """One training batch's phi(s) into the running mean square that ``critic_input="running_rms"``
-        divides by (a constant for the gradient); nothing for the other inputs."""
-        if self.critic_input == "running_rms":
-            update_running_mean(self.critic_ms, z.detach().float().pow(2).mean())
+        (over every coordinate) or ``"coordinate_rms"`` (per coordinate) divides by (a constant for the
+        gradient); nothing for the other inputs."""
+        if self.critic_input in RUNNING_INPUTS:
+            square = z.detach().float().pow(2)
+            update_running_mean(
+                self.critic_ms, square.mean() if self.critic_input == "running_rms" else square.mean(0)
+            )
 
     def min_q(self, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Clipped double Q: the minimum over the Q-networks, (B, 1)."""
