@@ -582,15 +582,15 @@ def tsne_figure(out: Path, task: str, methods: list[str]) -> list[str]:
     import sb3_rap.envs  # noqa: F401
     from sb3_rap.experiments.tsne import encode, plot_tsne, rollout, tsne
 
-    grid = json.loads((out / "grid.json").read_text())
     panels = {}
     for m in methods:
         zips = sorted((out / "runs" / task / m).glob("seed*.zip"))
-        if not zips:
+        if not zips:  # a state grid saves no models
             continue
         model = load_saved_model(zips[0], m)
         env = gym.make(task, split="eval", **PIXEL_ENV.get(task, {}))
-        observations, backgrounds = rollout(model, env, episodes=2, seed=grid["seeds"][0])
+        seed = json.loads((out / "grid.json").read_text())["seeds"][0]
+        observations, backgrounds = rollout(model, env, episodes=2, seed=seed)
         latents = encode(model, observations, backgrounds)
         panels[m] = (tsne(latents.embeddings, seed=0), latents)
     if not panels:
