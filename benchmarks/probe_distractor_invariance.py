@@ -133,6 +133,7 @@ def main() -> None:
     parser.add_argument(
         "--out", type=Path, help="also write the ratios here (JSON, one record a model and kind)"
     )
+    parser.add_argument("--figure", type=Path, help="also plot the ratios per method here (PNG)")
     args = parser.parse_args()
     th.set_num_threads(1)
     print(

@@ -43,3 +43,52 @@ def test_distractor_pairs_exist_only_where_the_task_has_distractors(probe):
     # the distractors are rods too: another clip leaves every rod in place, other distractors move some
     np.testing.assert_array_equal(rods(pairs["base"]), rods(pairs["background"]))
     assert (rods(pairs["base"]) != rods(pairs["distractor"])).any()
+
+
+def test_the_ratios_figure_has_a_panel_per_task_and_kind_of_pair(probe, tmp_path):
+    ratios = {"distance": 0.3, "angle": 0.3, "actor": 0.4, "Q": 0.2}
+    records = [
+        {"task": task, "method": method, "pairs": kind, "ratios": ratios}
+        for task, kinds in (
+            ("PixelPendulum-natural-v0", ["background"]),
+            ("X-distractor", ["background", "distractor"]),
+        )
+        for kind in kinds
+        for method in ("pixelsac", "rapsac")
+    ]
+    path = probe.plot_ratios(records, tmp_path / "ratios.png")
+    assert path.exists() and path.stat().st_size > 0
+
+
+def test_the_probe_reads_a_saved_model_and_writes_its_ratios(probe, tmp_path, monkeypatch):
+    import json
+
+    import gymnasium as gym
+
+    from sb3_rap import RAPSAC
+
+    task = "PixelPendulum-natural-v0"
+    env = gym.make(task, split="train", image_size=48)
+    folder = tmp_path / "runs" / task / "rapsac"
+    folder.mkdir(parents=True)
+    RAPSAC("CnnPolicy", env, buffer_size=10, learning_starts=0, seed=0).save(folder / "seed0.zip")
+    out, figure = tmp_path / "ratios.json", tmp_path / "ratios.png"
+    argv = [
+        "probe",
+        str(folder / "seed0.zip"),
+        "--episodes",
+        "1",
+        "--steps",
+        "3",
+        "--out",
+        str(out),
+        "--figure",
+        str(figure),
+    ]
+    monkeypatch.setattr("sys.argv", argv)
+    probe.main()
+    (record,) = json.loads(out.read_text())
+    assert (record["task"], record["method"], record["pairs"]) == (task, "rapsac", "background")
+    for key, ratio in record["ratios"].items():  # each ratio is its two moves' quotient
+        assert ratio == pytest.approx(record["moves"][key] / record["agent"][key])
+    assert figure.exists()
