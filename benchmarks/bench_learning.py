@@ -582,19 +582,19 @@ def tsne_figure(out: Path, task: str, methods: list[str]) -> list[str]:
     import sb3_rap.envs  # noqa: F401
     from sb3_rap.experiments.tsne import encode, plot_tsne, rollout, tsne
 
+    first_models = {
+        m: zips[0] for m in methods if (zips := sorted((out / "runs" / task / m).glob("seed*.zip")))
+    }
+    if not first_models:  # a state grid saves no models
+        return []
+    seed = json.loads((out / "grid.json").read_text())["seeds"][0]
     panels = {}
-    for m in methods:
-        zips = sorted((out / "runs" / task / m).glob("seed*.zip"))
-        if not zips:  # a state grid saves no models
-            continue
-        model = load_saved_model(zips[0], m)
+    for m, first in first_models.items():
+        model = load_saved_model(first, m)
         env = gym.make(task, split="eval", **PIXEL_ENV.get(task, {}))
-        seed = json.loads((out / "grid.json").read_text())["seeds"][0]
         observations, backgrounds = rollout(model, env, episodes=2, seed=seed)
         latents = encode(model, observations, backgrounds)
         panels[m] = (tsne(latents.embeddings, seed=0), latents)
-    if not panels:
-        return []
     path = plot_tsne(panels, out / f"tsne_{task}.png")
     return [f"![t-SNE]({path.name})", ""]
 
