@@ -154,13 +154,16 @@ def main() -> None:
             for name in pairs
             if name not in ("base", "actions")
         }
+        method = method_folder(path).name
         for kind in (name for name in moved if name != "agent"):
             ratios = {k: moved[kind][k] / moved["agent"][k] for k in moved[kind]}
             cells = [f"{ratios[k]:.2f} ({moved[kind][k]:.3g} / {moved['agent'][k]:.3g})" for k in ratios]
-            name = f"{method_folder(path).name} seed {path.stem.removeprefix('seed')}"
-            print(f"| {name} | {kind} | " + " | ".join(cells) + " |", flush=True)
+            print(
+                f"| {method} seed {path.stem.removeprefix('seed')} | {kind} | " + " | ".join(cells) + " |",
+                flush=True,
+            )
             records.append(
-                {"model": str(path), "task": task, "method": method_folder(path).name, "seed": path.stem}
+                {"model": str(path), "task": task, "method": method, "seed": path.stem}
                 | {"pairs": kind, "ratios": ratios, "moves": moved[kind], "agent": moved["agent"]}
             )
     if args.out:

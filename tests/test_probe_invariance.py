@@ -1,9 +1,13 @@
 """The invariance probe of the learning benchmark (`benchmarks/probe_distractor_invariance.py`): each kind of
 pair changes only what it names, on the real pixel Pendulum over its held-out footage."""
 
+import json
+
+import gymnasium as gym
 import numpy as np
 import pytest
 
+from sb3_rap import RAPSAC
 from sb3_rap.envs.pendulum import ROD
 
 
@@ -61,12 +65,6 @@ def test_the_ratios_figure_has_a_panel_per_task_and_kind_of_pair(probe, tmp_path
 
 
 def test_the_probe_reads_a_saved_model_and_writes_its_ratios(probe, tmp_path, monkeypatch):
-    import json
-
-    import gymnasium as gym
-
-    from sb3_rap import RAPSAC
-
     task = "PixelPendulum-natural-v0"
     env = gym.make(task, split="train", image_size=48)
     folder = tmp_path / "runs" / task / "rapsac"
