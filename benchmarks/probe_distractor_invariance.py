@@ -14,7 +14,8 @@ For each model and each kind of pair but the yardstick it prints, over the pairs
 episodes of ``--steps`` random actions:
 
 - the mean Euclidean distance of the embeddings phi(s) over those pairs, relative to agent pairs;
-- the same for the angle between the embeddings, and for the actor's input (its head over the trunk);
+- the same for the angle between the embeddings, for the actor's input (its head over the trunk) and for
+  the actor's deterministic action tanh(mu(s)), what the policy does;
 - the mean |Q(s, a) - Q(s', a)| of the critic (clipped double Q, at the action taken), relative to
   agent pairs.
 
@@ -86,7 +87,9 @@ def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.
     with th.no_grad():
         trunk, z = model.policy.trunk_and_embed(th.as_tensor(observations))
         q = model.policy.min_q(model.critic, z, th.as_tensor(actions))
-        return {"z": z.float(), "actor input": model.policy.actor_features(trunk, z).float(), "Q": q}
+        actor_input = model.policy.actor_features(trunk, z)
+        action = th.tanh(model.policy.actor.dist_params_from_features(actor_input)[0].float())
+        return {"z": z.float(), "actor input": actor_input.float(), "action": action, "Q": q}
 
 
 def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, float]:
@@ -95,13 +98,14 @@ def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, 
         "distance": float((base["z"] - other["z"]).norm(dim=1).mean()),
         "angle": float(angle(base["z"], other["z"]).mean()),
         "actor": float((base["actor input"] - other["actor input"]).norm(dim=1).mean()),
+        "action": float((base["action"] - other["action"]).norm(dim=1).mean()),
         "Q": float((base["Q"] - other["Q"]).abs().mean()),
     }
 
 
 def plot_ratios(records: list[dict], path: Path) -> Path:
     """One panel per task and kind of pair: each method's ratios over its seeds, phi(s)'s distance as
-    filled dots and the critic's |Q difference| as open ones."""
+    filled dots, the actor's action as crosses and the critic's |Q difference| as open dots."""
     import matplotlib.pyplot as plt
 
     from sb3_rap.experiments.methods import display_name, method_order
@@ -116,11 +120,13 @@ def plot_ratios(records: list[dict], path: Path) -> Path:
             ratios = [r["ratios"] for r in mine if r["method"] == method]
             jitter = np.linspace(-0.12, 0.12, len(ratios))
             ax.scatter(x + jitter, [r["distance"] for r in ratios], color="C0", s=18)
+            ax.scatter(x + jitter, [r["action"] for r in ratios], color="C2", marker="x", s=18)
             ax.scatter(x + jitter, [r["Q"] for r in ratios], facecolors="none", edgecolors="C3", s=18)
         ax.set_xticks(range(len(methods)), [display_name(m) for m in methods], rotation=30, ha="right")
         ax.set(title=f"{task}\n{kind} pairs / agent pairs", ylim=(0, None), ylabel="ratio (0: blind to it)")
         ax.grid(axis="y", alpha=0.3)
     axes[0, 0].scatter([], [], color="C0", s=18, label="distance of phi(s)")
+    axes[0, 0].scatter([], [], color="C2", marker="x", s=18, label="distance of the action")
     axes[0, 0].scatter([], [], facecolors="none", edgecolors="C3", s=18, label="|Q difference|")
     axes[0, 0].legend(fontsize=8)
     return save_figure(fig, path, dpi=100)
@@ -138,9 +144,9 @@ def main() -> None:
     th.set_num_threads(1)
     print(
         "| model | pairs | distance of phi(s): these / agent pairs | angle of phi(s) | distance of the actor's input "
-        "| \\|Q difference\\| |"
+        "| distance of its action | \\|Q difference\\| |"
     )
-    print("| --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     data, records = {}, []
     for path in args.models:
         task = task_of(path)

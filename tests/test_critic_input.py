@@ -153,3 +153,22 @@ def test_a_model_saved_while_the_critic_read_z_loads_as_it_was_saved(algo, tmp_p
     torch.testing.assert_close(
         loaded.policy.min_q(loaded.policy.critic, z, actions), old.policy.min_q(old.policy.critic, z, actions)
     )
+
+
+@pytest.mark.parametrize("critic_input", ["running_rms", "embedding"])
+def test_the_shared_actor_reads_what_the_q_networks_read_when_training_and_acting(critic_input):
+    kwargs = tiny_kwargs(RAPSAC)
+    policy_kwargs = {**kwargs["policy_kwargs"], "critic_input": critic_input, "actor_encoder": "shared"}
+    model = RAPSAC("CnnPolicy", TinyImageEnv(), **{**kwargs, "policy_kwargs": policy_kwargs})
+    model.learn(64)
+    policy, obs = model.policy, model.replay_buffer.sample(4).observations
+    trunk, z = (t.detach() for t in policy.trunk_and_embed(obs))
+    scale = 1.0
+    if critic_input == "running_rms":
+        assert float(policy.critic_ms) != 1.0  # training moved the running scale
+        scale = math.sqrt(float(policy.critic_ms) + 1e-6)
+    torch.testing.assert_close(policy.actor_features(trunk, z), z / scale)
+    with torch.no_grad():  # the acting path: the actor's mean action from the same features
+        mean_by_hand = policy.actor.dist_params_from_features(z / scale)[0]
+        mean = policy.actor.get_action_dist_params(obs)[0]
+    torch.testing.assert_close(mean, mean_by_hand)

@@ -50,7 +50,7 @@ def test_distractor_pairs_exist_only_where_the_task_has_distractors(probe):
 
 
 def test_the_ratios_figure_has_a_panel_per_task_and_kind_of_pair(probe, tmp_path):
-    ratios = {"distance": 0.3, "angle": 0.3, "actor": 0.4, "Q": 0.2}
+    ratios = {"distance": 0.3, "angle": 0.3, "actor": 0.4, "action": 0.5, "Q": 0.2}
     records = [
         {"task": task, "method": method, "pairs": kind, "ratios": ratios}
         for task, kinds in (
@@ -87,6 +87,7 @@ def test_the_probe_reads_a_saved_model_and_writes_its_ratios(probe, tmp_path, mo
     probe.main()
     (record,) = json.loads(out.read_text())
     assert (record["task"], record["method"], record["pairs"]) == (task, "rapsac", "background")
+    assert set(record["ratios"]) == {"distance", "angle", "actor", "action", "Q"}
     for key, ratio in record["ratios"].items():  # each ratio is its two moves' quotient
         assert ratio == pytest.approx(record["moves"][key] / record["agent"][key])
     assert figure.exists()

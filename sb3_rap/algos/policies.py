@@ -5,7 +5,8 @@ the critic loss and the auxiliary loss train it, the actor sees detached feature
 critic has its own target encoder phi_bar, soft-updated with its own rate (tau_phi).
 ``actor_encoder="tied"`` (the released code's wiring, the default) gives the actor its own
 Linear -> LayerNorm head over the critic's trunk (the conv layers), trained by the actor loss;
-``"shared"`` gives the actor the critic's embedding phi(s) itself, detached.
+``"shared"`` gives the actor what the Q-networks read of the critic's embedding phi(s) (``critic_input``),
+detached.
 ``critic_input="running_rms"`` (the default, ours: docs/learning.md sections 1au-1aw) gives the Q-networks
 z over one running rms shared by every state, which takes out the embedding's global growth and keeps each
 state's scale; ``"embedding"`` gives them z itself (the paper's and the released code's, RAPSAC's presets
@@ -20,7 +21,7 @@ extractor), so the wiring is owned here.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any, ClassVar
 
 import torch as th
@@ -65,6 +66,9 @@ class BoundedActor(Actor):
         if kwargs.get("use_sde", False):
             raise ValueError("gSDE (use_sde=True) is not supported by the metric SAC policies")
         self.log_std_bounds = tuple(log_std_bounds)
+        # what the actor reads of its extractor's output when acting (a function held outside the
+        # module tree: the policy's critic_features for actor_encoder="shared"); None: the output itself
+        self.reads: tuple[Callable[[th.Tensor], th.Tensor]] | None = None
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {**super()._get_constructor_parameters(), "log_std_bounds": self.log_std_bounds}
@@ -77,7 +81,10 @@ class BoundedActor(Actor):
         return self.mu(latent_pi), log_std
 
     def get_action_dist_params(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
-        mean, log_std = self.dist_params_from_features(self.extract_features(obs, self.features_extractor))
+        features = self.extract_features(obs, self.features_extractor)
+        if self.reads is not None:
+            features = self.reads[0](features)
+        mean, log_std = self.dist_params_from_features(features)
         return mean, log_std, {}
 
     def action_log_prob_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
@@ -107,7 +114,8 @@ class MetricSACPolicy(SACPolicy):
         (one kernel per step instead of a loop over tensors: ~6x faster steps on CPU)
     :param n_critics: number of Q-networks (clipped double Q: 2)
     :param actor_encoder: "tied" (the released code's, default): the actor's own Linear -> LayerNorm head
-        over the critic's trunk, read without gradient; "shared": the critic's embedding, detached
+        over the critic's trunk, read without gradient; "shared": the critic's embedding as the Q-networks
+        read it (``critic_input``), detached
     :param critic_input: what the Q-networks read: "running_rms" (z over the running rms of the training
         batches' z, one scale for every state; default), "coordinate_rms" (each coordinate of z over its own
         running rms), "embedding" (z) or "rms" (z / rms(z) per state)
@@ -182,6 +190,7 @@ class MetricSACPolicy(SACPolicy):
             actor_parameters = list(self.actor.parameters())  # its head and MLP; the trunk is the critic's
         else:
             self.actor = self.make_actor(features_extractor=self.encoder)
+            self.actor.reads = (self.critic_features,)
             actor_parameters = [
                 p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")
             ]
@@ -236,10 +245,10 @@ class MetricSACPolicy(SACPolicy):
 
     def actor_features(self, trunk: th.Tensor, z: th.Tensor) -> th.Tensor:
         """The actor's input from one encoder pass: its own head on the detached trunk output
-        (``actor_encoder="tied"``), or the detached embedding (``"shared"``)."""
+        (``actor_encoder="tied"``), or the Q-networks' input from the detached embedding (``"shared"``)."""
         if isinstance(own := self.actor.features_extractor, TiedActorEncoder):
             return own.head(trunk.detach())
-        return z.detach()
+        return self.critic_features(z.detach())
 
     def _encoder_input(self, observations: th.Tensor) -> th.Tensor:
         if self.normalize_images and observations.dtype == th.uint8 and observations.dim() == 4:
@@ -250,14 +259,18 @@ class MetricSACPolicy(SACPolicy):
         assert isinstance(scaled, th.Tensor)  # Dict observation spaces are refused at construction
         return scaled
 
+    def critic_features(self, z: th.Tensor) -> th.Tensor:
+        """What the Q-networks read of the embedding z, as ``critic_input`` says."""
+        if self.critic_input == "rms":
+            return z / z.float().pow(2).mean(1, keepdim=True).add(RMS_EPS).sqrt().to(z.dtype)
+        if self.critic_input in RUNNING_INPUTS:
+            return z / self.critic_ms.add(RMS_EPS).sqrt().to(z.dtype)
+        return z
+
     def q_values(self, critic: ContinuousCritic, features: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
         """Q-values of each Q-network from precomputed features z (no encoder pass), read as
         ``critic_input`` says."""
-        if self.critic_input == "rms":
-            rms = features.float().pow(2).mean(1, keepdim=True).add(RMS_EPS).sqrt()
-            features = features / rms.to(features.dtype)
-        elif self.critic_input in RUNNING_INPUTS:
-            features = features / self.critic_ms.add(RMS_EPS).sqrt().to(features.dtype)
+        features = self.critic_features(features)
         q_input = th.cat([features, actions.to(features.dtype)], dim=1)
         return [q_net(q_input).float() for q_net in critic.q_networks]
 
