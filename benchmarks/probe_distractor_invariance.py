@@ -123,12 +123,15 @@ def plot_ratios(records: list[dict], path: Path) -> Path:
             ax.scatter(x + jitter, [r["action"] for r in ratios], color="C2", marker="x", s=18)
             ax.scatter(x + jitter, [r["Q"] for r in ratios], facecolors="none", edgecolors="C3", s=18)
         ax.set_xticks(range(len(methods)), [display_name(m) for m in methods], rotation=30, ha="right")
-        ax.set(title=f"{task}\n{kind} pairs / agent pairs", ylim=(0, None), ylabel="ratio (0: blind to it)")
+        highest = max(r["ratios"][k] for r in mine for k in ("distance", "action", "Q"))
+        # room above the dots for the legend
+        ax.set(title=f"{task}\n{kind} pairs / agent pairs", ylim=(0, max(1.0, 1.45 * highest)))
+        ax.set_ylabel("ratio (0: blind to it)")
         ax.grid(axis="y", alpha=0.3)
     axes[0, 0].scatter([], [], color="C0", s=18, label="distance of phi(s)")
     axes[0, 0].scatter([], [], color="C2", marker="x", s=18, label="distance of the action")
     axes[0, 0].scatter([], [], facecolors="none", edgecolors="C3", s=18, label="|Q difference|")
-    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].legend(fontsize=8, loc="upper left", ncol=2)
     return save_figure(fig, path, dpi=100)
 
 
