@@ -17,7 +17,9 @@ episodes of ``--steps`` random actions:
 - the same for the angle between the embeddings, for the actor's input (its head over the trunk) and for
   the actor's deterministic action tanh(mu(s)), what the policy does;
 - the mean |Q(s, a) - Q(s', a)| of the critic (clipped double Q, at the action taken), relative to
-  agent pairs.
+  agent pairs;
+- the same distance for the critic's greedy action argmax_a Q(s, a), over ``GREEDY_GRID`` actions: the
+  action that the actor, trained to raise Q, is drawn to (docs/learning.md section 1bb).
 
 A ratio of 0 is an embedding (or critic) blind to the change, 1 one that moves as much for it as for
 the agent's own state (docs/learning.md sections 1o and 1az). The task is read from each model's path;
@@ -83,13 +85,36 @@ def paired_observations(task: str, episodes: int, steps: int) -> dict[str, np.nd
     return {name: np.stack(values) for name, values in out.items()}
 
 
+GREEDY_GRID = th.linspace(-1.0, 1.0, 201)  # the 1-D action of the pixel Pendulum, in steps of 0.01
+
+
+def greedy_action(model, z: th.Tensor) -> th.Tensor:
+    """argmax over ``GREEDY_GRID`` of the clipped double Q at each embedding, (B, 1)."""
+    if model.action_space.shape != (1,):
+        raise SystemExit(
+            f"the greedy action's grid is 1-D; this model's action has shape {model.action_space.shape}"
+        )
+    grid = GREEDY_GRID.to(z.device)
+    q = model.policy.min_q(
+        model.critic, z.repeat_interleave(len(grid), dim=0), grid.repeat(len(z)).unsqueeze(1).to(z.dtype)
+    )
+    return grid[q.view(len(z), len(grid)).argmax(dim=1)].unsqueeze(1)
+
+
 def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.Tensor]:
     with th.no_grad():
         trunk, z = model.policy.trunk_and_embed(th.as_tensor(observations))
         q = model.policy.min_q(model.critic, z, th.as_tensor(actions))
         actor_input = model.policy.actor_features(trunk, z)
         action = th.tanh(model.policy.actor.dist_params_from_features(actor_input)[0].float())
-        return {"z": z.float(), "actor input": actor_input.float(), "action": action, "Q": q}
+        greedy = greedy_action(model, z)
+        return {
+            "z": z.float(),
+            "actor input": actor_input.float(),
+            "action": action,
+            "Q": q,
+            "greedy": greedy,
+        }
 
 
 def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, float]:
@@ -100,12 +125,14 @@ def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, 
         "actor": float((base["actor input"] - other["actor input"]).norm(dim=1).mean()),
         "action": float((base["action"] - other["action"]).norm(dim=1).mean()),
         "Q": float((base["Q"] - other["Q"]).abs().mean()),
+        "greedy": float((base["greedy"] - other["greedy"]).norm(dim=1).mean()),
     }
 
 
 def plot_ratios(records: list[dict], path: Path) -> Path:
     """One panel per task and kind of pair: each method's ratios over its seeds, phi(s)'s distance as
-    filled dots, the actor's action as crosses and the critic's |Q difference| as open dots."""
+    filled dots, the actor's action as crosses, the critic's |Q difference| as open dots and its greedy
+    action as triangles."""
     import matplotlib.pyplot as plt
 
     from sb3_rap.experiments.methods import display_name, method_order
@@ -122,8 +149,9 @@ def plot_ratios(records: list[dict], path: Path) -> Path:
             ax.scatter(x + jitter, [r["distance"] for r in ratios], color="C0", s=18)
             ax.scatter(x + jitter, [r["action"] for r in ratios], color="C2", marker="x", s=18)
             ax.scatter(x + jitter, [r["Q"] for r in ratios], facecolors="none", edgecolors="C3", s=18)
+            ax.scatter(x + jitter, [r["greedy"] for r in ratios], color="C1", marker="^", s=14)
         ax.set_xticks(range(len(methods)), [display_name(m) for m in methods], rotation=30, ha="right")
-        highest = max(r["ratios"][k] for r in mine for k in ("distance", "action", "Q"))
+        highest = max(r["ratios"][k] for r in mine for k in ("distance", "action", "Q", "greedy"))
         # room above the dots for the legend
         ax.set(title=f"{task}\n{kind} pairs / agent pairs", ylim=(0, max(1.0, 1.45 * highest)))
         ax.set_ylabel("ratio (0: blind to it)")
@@ -131,6 +159,7 @@ def plot_ratios(records: list[dict], path: Path) -> Path:
     axes[0, 0].scatter([], [], color="C0", s=18, label="distance of phi(s)")
     axes[0, 0].scatter([], [], color="C2", marker="x", s=18, label="distance of the action")
     axes[0, 0].scatter([], [], facecolors="none", edgecolors="C3", s=18, label="|Q difference|")
+    axes[0, 0].scatter([], [], color="C1", marker="^", s=14, label="critic's greedy action")
     axes[0, 0].legend(fontsize=8, loc="upper left", ncol=2)
     return save_figure(fig, path, dpi=100)
 
@@ -147,9 +176,9 @@ def main() -> None:
     th.set_num_threads(1)
     print(
         "| model | pairs | distance of phi(s): these / agent pairs | angle of phi(s) | distance of the actor's input "
-        "| distance of its action | \\|Q difference\\| |"
+        "| distance of its action | \\|Q difference\\| | distance of the critic's greedy action |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     data, records = {}, []
     for path in args.models:
         task = task_of(path)

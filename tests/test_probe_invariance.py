@@ -2,10 +2,12 @@
 pair changes only what it names, on the real pixel Pendulum over its held-out footage."""
 
 import json
+from types import SimpleNamespace
 
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch as th
 
 from sb3_rap import RAPSAC
 from sb3_rap.envs.pendulum import ROD
@@ -49,8 +51,24 @@ def test_distractor_pairs_exist_only_where_the_task_has_distractors(probe):
     assert (rods(pairs["base"]) != rods(pairs["distractor"])).any()
 
 
+def test_the_greedy_action_is_the_grid_point_of_highest_clipped_double_q(probe):
+    # Q1 = -(a - z)^2 and Q2 = Q1 - 2a: the clipped double Q is Q1 for a <= 0 and falls for a > 0, so the greedy
+    # action is z where z <= 0 (the grid's edge -1 below it) and 0 where z > 0 (Q1 alone would give z)
+    def q_values(critic, z, a):
+        q1 = -((a - z) ** 2)
+        return q1, q1 - 2 * a
+
+    policy = SimpleNamespace(min_q=lambda critic, z, a: th.min(*q_values(critic, z, a)))
+    model = SimpleNamespace(policy=policy, critic=None, action_space=gym.spaces.Box(-1, 1, (1,)))
+    greedy = probe.greedy_action(model, th.tensor([[-0.3], [0.5], [-1.5]]))
+    np.testing.assert_allclose(greedy.numpy(), [[-0.3], [0.0], [-1.0]], atol=1e-6)
+    model.action_space = gym.spaces.Box(-1, 1, (2,))
+    with pytest.raises(SystemExit, match="1-D"):
+        probe.greedy_action(model, th.zeros(1, 2))
+
+
 def test_the_ratios_figure_has_a_panel_per_task_and_kind_of_pair(probe, tmp_path):
-    ratios = {"distance": 0.3, "angle": 0.3, "actor": 0.4, "action": 0.5, "Q": 0.2}
+    ratios = {"distance": 0.3, "angle": 0.3, "actor": 0.4, "action": 0.5, "Q": 0.2, "greedy": 0.6}
     records = [
         {"task": task, "method": method, "pairs": kind, "ratios": ratios}
         for task, kinds in (
@@ -87,7 +105,7 @@ def test_the_probe_reads_a_saved_model_and_writes_its_ratios(probe, tmp_path, mo
     probe.main()
     (record,) = json.loads(out.read_text())
     assert (record["task"], record["method"], record["pairs"]) == (task, "rapsac", "background")
-    assert set(record["ratios"]) == {"distance", "angle", "actor", "action", "Q"}
+    assert set(record["ratios"]) == {"distance", "angle", "actor", "action", "Q", "greedy"}
     for key, ratio in record["ratios"].items():  # each ratio is its two moves' quotient
         assert ratio == pytest.approx(record["moves"][key] / record["agent"][key])
     assert figure.exists()
