@@ -19,7 +19,9 @@ episodes of ``--steps`` random actions:
 - the mean |Q(s, a) - Q(s', a)| of the critic (clipped double Q, at the action taken), relative to
   agent pairs;
 - the same distance for the critic's greedy action argmax_a Q(s, a), over ``GREEDY_GRID`` actions: the
-  action that the actor, trained to raise Q, is drawn to (docs/learning.md section 1bb).
+  action that the actor, trained to raise Q, is drawn to (docs/learning.md section 1bb); and for its soft
+  action, the mean of exp(Q(s, a) / alpha) over the same grid, which an argmax's jumps where Q is flat
+  do not move.
 
 A ratio of 0 is an embedding (or critic) blind to the change, 1 one that moves as much for it as for
 the agent's own state (docs/learning.md sections 1o and 1az). The task is read from each model's path;
@@ -88,17 +90,21 @@ def paired_observations(task: str, episodes: int, steps: int) -> dict[str, np.nd
 GREEDY_GRID = th.linspace(-1.0, 1.0, 201)  # the 1-D action of the pixel Pendulum, in steps of 0.01
 
 
-def greedy_action(model, z: th.Tensor) -> th.Tensor:
-    """argmax over ``GREEDY_GRID`` of the clipped double Q at each embedding, (B, 1)."""
+def critic_actions(model, z: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """The critic's greedy action argmax_a Q(s, a) over ``GREEDY_GRID`` and its soft action, the mean action
+    of exp(Q(s, a) / alpha) over the grid: the policy that SAC's actor loss projects onto (the clipped
+    double Q; (B, 1) each)."""
     if model.action_space.shape != (1,):
         raise SystemExit(
-            f"the greedy action's grid is 1-D; this model's action has shape {model.action_space.shape}"
+            f"the critic's actions are found on a 1-D grid; this model's action has shape {model.action_space.shape}"
         )
     grid = GREEDY_GRID.to(z.device)
     q = model.policy.min_q(
         model.critic, z.repeat_interleave(len(grid), dim=0), grid.repeat(len(z)).unsqueeze(1).to(z.dtype)
     )
-    return grid[q.view(len(z), len(grid)).argmax(dim=1)].unsqueeze(1)
+    q = q.view(len(z), len(grid)).float()
+    soft = th.softmax(q / model.entropy_coefficient().float(), dim=1) @ grid
+    return grid[q.argmax(dim=1)].unsqueeze(1), soft.unsqueeze(1)
 
 
 def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.Tensor]:
@@ -107,13 +113,14 @@ def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.
         q = model.policy.min_q(model.critic, z, th.as_tensor(actions))
         actor_input = model.policy.actor_features(trunk, z)
         action = th.tanh(model.policy.actor.dist_params_from_features(actor_input)[0].float())
-        greedy = greedy_action(model, z)
+        greedy, soft = critic_actions(model, z)
         return {
             "z": z.float(),
             "actor input": actor_input.float(),
             "action": action,
             "Q": q,
             "greedy": greedy,
+            "soft": soft,
         }
 
 
@@ -126,6 +133,7 @@ def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, 
         "action": float((base["action"] - other["action"]).norm(dim=1).mean()),
         "Q": float((base["Q"] - other["Q"]).abs().mean()),
         "greedy": float((base["greedy"] - other["greedy"]).norm(dim=1).mean()),
+        "soft": float((base["soft"] - other["soft"]).norm(dim=1).mean()),
     }
 
 
@@ -176,9 +184,9 @@ def main() -> None:
     th.set_num_threads(1)
     print(
         "| model | pairs | distance of phi(s): these / agent pairs | angle of phi(s) | distance of the actor's input "
-        "| distance of its action | \\|Q difference\\| | distance of the critic's greedy action |"
+        "| distance of its action | \\|Q difference\\| | distance of the critic's greedy action | its soft action |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     data, records = {}, []
     for path in args.models:
         task = task_of(path)

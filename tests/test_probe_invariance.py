@@ -51,7 +51,7 @@ def test_distractor_pairs_exist_only_where_the_task_has_distractors(probe):
     assert (rods(pairs["base"]) != rods(pairs["distractor"])).any()
 
 
-def test_the_greedy_action_is_the_grid_point_of_highest_clipped_double_q(probe):
+def test_the_critics_actions_are_its_argmax_and_its_boltzmann_mean_over_the_grid(probe):
     # Q1 = -(a - z)^2 and Q2 = Q1 - 2a: the clipped double Q is Q1 for a <= 0 and falls for a > 0, so the greedy
     # action is z where z <= 0 (the grid's edge -1 below it) and 0 where z > 0 (Q1 alone would give z)
     def q_values(critic, z, a):
@@ -60,15 +60,32 @@ def test_the_greedy_action_is_the_grid_point_of_highest_clipped_double_q(probe):
 
     policy = SimpleNamespace(min_q=lambda critic, z, a: th.min(*q_values(critic, z, a)))
     model = SimpleNamespace(policy=policy, critic=None, action_space=gym.spaces.Box(-1, 1, (1,)))
-    greedy = probe.greedy_action(model, th.tensor([[-0.3], [0.5], [-1.5]]))
+    # alpha = 1e-4: the grid's neighbours of each maximum weigh e^-1 at most and sit symmetrically around -0.3,
+    # so the soft action is the greedy one
+    model.entropy_coefficient = lambda: th.tensor(1e-4)
+    greedy, soft = probe.critic_actions(model, th.tensor([[-0.3], [0.5], [-1.5]]))
     np.testing.assert_allclose(greedy.numpy(), [[-0.3], [0.0], [-1.0]], atol=1e-6)
+    np.testing.assert_allclose(soft.numpy(), [[-0.3], [0.0], [-1.0]], atol=1e-5)
+    # a Q flat in the action: the argmax is the grid's first point, the soft action the grid's mean, 0
+    policy.min_q = lambda critic, z, a: th.zeros_like(a)
+    greedy, soft = probe.critic_actions(model, th.zeros(2, 1))
+    np.testing.assert_allclose(greedy.numpy(), [[-1.0], [-1.0]])
+    np.testing.assert_allclose(soft.numpy(), [[0.0], [0.0]], atol=1e-6)
     model.action_space = gym.spaces.Box(-1, 1, (2,))
     with pytest.raises(SystemExit, match="1-D"):
-        probe.greedy_action(model, th.zeros(1, 2))
+        probe.critic_actions(model, th.zeros(1, 2))
 
 
 def test_the_ratios_figure_has_a_panel_per_task_and_kind_of_pair(probe, tmp_path):
-    ratios = {"distance": 0.3, "angle": 0.3, "actor": 0.4, "action": 0.5, "Q": 0.2, "greedy": 0.6}
+    ratios = {
+        "distance": 0.3,
+        "angle": 0.3,
+        "actor": 0.4,
+        "action": 0.5,
+        "Q": 0.2,
+        "greedy": 0.6,
+        "soft": 0.5,
+    }
     records = [
         {"task": task, "method": method, "pairs": kind, "ratios": ratios}
         for task, kinds in (
@@ -105,7 +122,7 @@ def test_the_probe_reads_a_saved_model_and_writes_its_ratios(probe, tmp_path, mo
     probe.main()
     (record,) = json.loads(out.read_text())
     assert (record["task"], record["method"], record["pairs"]) == (task, "rapsac", "background")
-    assert set(record["ratios"]) == {"distance", "angle", "actor", "action", "Q", "greedy"}
+    assert set(record["ratios"]) == {"distance", "angle", "actor", "action", "Q", "greedy", "soft"}
     for key, ratio in record["ratios"].items():  # each ratio is its two moves' quotient
         assert ratio == pytest.approx(record["moves"][key] / record["agent"][key])
     assert figure.exists()

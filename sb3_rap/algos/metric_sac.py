@@ -374,11 +374,13 @@ class MetricSAC(SAC):
         for key, values in logs.items():
             self.logger.record(f"train/{key}", th.stack(values).mean().item())
 
+    def entropy_coefficient(self) -> th.Tensor:
+        """alpha, detached: exp(log alpha) where it is learned, else the fixed value."""
+        return th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+
     def _gradient_step(self, data: Any, logs: dict[str, list[th.Tensor]]) -> None:
         step = self._n_updates
-        ent_coef = (
-            th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
-        )
+        ent_coef = self.entropy_coefficient()
         with self._autocast():
             trunk, z, critic_loss, aux_loss = self._losses(data, ent_coef, logs)
         self._critic_and_objective_step(critic_loss, aux_loss)

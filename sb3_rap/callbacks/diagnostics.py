@@ -48,10 +48,7 @@ def diagnose(model, observations: Tensor, actions: Tensor, next_observations: Te
         j = th.randperm(z.shape[0], device=z.device)
         pi_actions, log_prob = policy.actor.action_log_prob_from_features(z)
         q = policy.min_q(policy.critic, z, pi_actions).reshape(-1)
-        alpha = (
-            th.exp(model.log_ent_coef.detach()) if model.log_ent_coef is not None else model.ent_coef_tensor
-        )
-        values = q - alpha.reshape(()) * log_prob.reshape(-1)
+        values = q - model.entropy_coefficient().reshape(()) * log_prob.reshape(-1)
         z_next = policy.embed(next_observations, target=True).float()
         batch = DiagnosticBatch(z=z, z_target=z_bar, z_next=z_next, actions=actions, values=values, pairs=j)
         return {**collapse, **objective.diagnostics(batch)}
