@@ -126,15 +126,27 @@ def views(model, observations: np.ndarray, actions: np.ndarray) -> dict[str, th.
 
 def moves(base: dict[str, th.Tensor], other: dict[str, th.Tensor]) -> dict[str, float]:
     """How far each view moves from the base copies to the altered ones, averaged over the pairs."""
+
+    def distance(view: str) -> float:
+        return float((base[view] - other[view]).norm(dim=1).mean())
+
     return {
-        "distance": float((base["z"] - other["z"]).norm(dim=1).mean()),
+        "distance": distance("z"),
         "angle": float(angle(base["z"], other["z"]).mean()),
-        "actor": float((base["actor input"] - other["actor input"]).norm(dim=1).mean()),
-        "action": float((base["action"] - other["action"]).norm(dim=1).mean()),
+        "actor": distance("actor input"),
+        "action": distance("action"),
         "Q": float((base["Q"] - other["Q"]).abs().mean()),
-        "greedy": float((base["greedy"] - other["greedy"]).norm(dim=1).mean()),
-        "soft": float((base["soft"] - other["soft"]).norm(dim=1).mean()),
+        "greedy": distance("greedy"),
+        "soft": distance("soft"),
     }
+
+
+MARKERS = {  # the ratios that the figure draws: each one's label and scatter style
+    "distance": ("distance of phi(s)", dict(color="C0", s=18)),
+    "action": ("distance of the action", dict(color="C2", marker="x", s=18)),
+    "Q": ("|Q difference|", dict(facecolors="none", edgecolors="C3", s=18)),
+    "greedy": ("critic's greedy action", dict(color="C1", marker="^", s=14)),
+}
 
 
 def plot_ratios(records: list[dict], path: Path) -> Path:
@@ -154,20 +166,16 @@ def plot_ratios(records: list[dict], path: Path) -> Path:
         for x, method in enumerate(methods):
             ratios = [r["ratios"] for r in mine if r["method"] == method]
             jitter = np.linspace(-0.12, 0.12, len(ratios))
-            ax.scatter(x + jitter, [r["distance"] for r in ratios], color="C0", s=18)
-            ax.scatter(x + jitter, [r["action"] for r in ratios], color="C2", marker="x", s=18)
-            ax.scatter(x + jitter, [r["Q"] for r in ratios], facecolors="none", edgecolors="C3", s=18)
-            ax.scatter(x + jitter, [r["greedy"] for r in ratios], color="C1", marker="^", s=14)
+            for key, (_, style) in MARKERS.items():
+                ax.scatter(x + jitter, [r[key] for r in ratios], **style)
         ax.set_xticks(range(len(methods)), [display_name(m) for m in methods], rotation=30, ha="right")
-        highest = max(r["ratios"][k] for r in mine for k in ("distance", "action", "Q", "greedy"))
+        highest = max(r["ratios"][k] for r in mine for k in MARKERS)
         # room above the dots for the legend
         ax.set(title=f"{task}\n{kind} pairs / agent pairs", ylim=(0, max(1.0, 1.45 * highest)))
         ax.set_ylabel("ratio (0: blind to it)")
         ax.grid(axis="y", alpha=0.3)
-    axes[0, 0].scatter([], [], color="C0", s=18, label="distance of phi(s)")
-    axes[0, 0].scatter([], [], color="C2", marker="x", s=18, label="distance of the action")
-    axes[0, 0].scatter([], [], facecolors="none", edgecolors="C3", s=18, label="|Q difference|")
-    axes[0, 0].scatter([], [], color="C1", marker="^", s=14, label="critic's greedy action")
+    for label, style in MARKERS.values():
+        axes[0, 0].scatter([], [], label=label, **style)
     axes[0, 0].legend(fontsize=8, loc="upper left", ncol=2)
     return save_figure(fig, path, dpi=100)
 
